@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 25000500002
   starting_time:
     nanoseconds_since_epoch: 1735689600000000000
-  message_count: 13711
+  message_count: 13712
   topics_with_message_count:
   - topic_metadata:
       name: /joint_states
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_a25f583d2b65a3b6c5030379d615257cb4d4a489da19e51cd452fccc8a0cf38c
+      type_description_hash: RIHS01_4282efd35a1dce0b48c8248a527fcc21b2ef34bfb68979d392429aeda36d5e22
     message_count: 1251
   - topic_metadata:
       name: /tipover/alert
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_c65336e49778cfe15ccbc9e33f5d151c0dfe1d9f83845f9bf00531d14a9a8f12
-    message_count: 28
+    message_count: 29
   - topic_metadata:
       name: /diagnostics
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -215,7 +215,7 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 1735689600000000000
     duration:
       nanoseconds: 25000500002
-    message_count: 13711
+    message_count: 13712
   custom_data:
     tipover.make_bags: scenario=pick_and_place contact=compliant sensor_rate_hz=100.0
       valve_rate_hz=50.0 pre_roll_s=1.0

@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_a25f583d2b65a3b6c5030379d615257cb4d4a489da19e51cd452fccc8a0cf38c
+      type_description_hash: RIHS01_4282efd35a1dce0b48c8248a527fcc21b2ef34bfb68979d392429aeda36d5e22
     message_count: 1251
   - topic_metadata:
       name: /tipover/alert

@@ -2,8 +2,10 @@
 
 Simulator, predictor, scenario player and recorder run as processes (real time), once for
 this module. The bag's ``/tipover/margin`` was published by the live predictor node;
-re-running the predictor offline over the same bag's inputs must give, for every stamp the
-node answered, the same level and values (float tolerance; ``cycle_time`` is wall time).
+re-running the predictor offline with the inputs the node had (``inputs="recorded"``) must
+give, for every stamp the node answered, the same message bit for bit (``cycle_time``, wall
+time, aside). With the inputs chosen from the bag by stamp alone (the default) the present
+measures and the alert levels must still agree nearly everywhere.
 
 The payload is given (``payload_kg``), so the monitor's memory is short (alert hysteresis,
 pitch history): the node and the bag may start with different first messages (DDS discovery
@@ -25,7 +27,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 READY_TIMEOUT_S = 90.0  # first valid margin, numba compilation on a cold cache included
 RUN_S = 12.0  # of the script, through the first warnings of pick_and_place
-WARMUP_S = 1.0
+WARMUP_S = 1.0  # the monitor's memory: hypotheses refreshed, alert hysteresis
 PAYLOAD_KG = 5000.0  # the scenario's
 CURRENT = ("moment_margin_front", "moment_margin_rear", "moment_margin_front_fraction",
            "moment_margin_rear_fraction", "force_angle_front", "force_angle_rear",
@@ -51,6 +53,7 @@ class Run:
 
     answered: list
     offline: dict
+    replayed: dict
     logs: str
 
 
@@ -98,16 +101,23 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     with BagReader(bag) as r:
         live = [r.decode(m) for m in r.messages(["/tipover/margin"])]
         first_joint = _ns(r.decode(next(r.messages(["/joint_states"]))))
-    ev = evaluate_bag(bag, settings=Settings(monitor=MonitorConfig(payload=PAYLOAD_KG)))
-    offline = {}
-    for c in ev.cycles:
-        m = convert.stability_margin(c.out, c.time)
-        offline.setdefault(_ns(m), m)
-    first = max(first_joint, next(_ns(m) for m in live if m.level != AlertLevel.STALE))
+    settings = Settings(monitor=MonitorConfig(payload=PAYLOAD_KG))
+    offline, replayed = {}, {}
+    for inputs, into in (("stamps", offline), ("recorded", replayed)):
+        ev = evaluate_bag(bag, settings=settings, inputs=inputs)
+        for c in ev.cycles:
+            m = convert.stability_margin(c.out, c.time)
+            into.setdefault(_ns(m), m)
+    # the bag holds the node's inputs from the first joint state, and from the last cycle whose
+    # inputs it lacks (DDS discovery can give the recorder a publisher seconds after the node)
+    first = max(first_joint, next(_ns(m) for m in live if m.level != AlertLevel.STALE),
+                round(ev.incomplete[-1] * 1e9) if ev.incomplete else 0)  # fmt: skip
     start = first + WARMUP_S * 1e9
     answered = [m for m in live if m.level != AlertLevel.STALE and _ns(m) > start]
     assert len(answered) > 0.5 * RUN_S * 50, f"too few live cycles: {len(answered)}"
-    return Run(answered, offline, processes.logs())
+    print(f"live cycles compared: {len(answered)}; recorded-input cycles the bag lacked: "
+          f"{len(ev.incomplete)}")
+    return Run(answered, offline, replayed, processes.logs())
 
 
 def test_offline_cycles_and_present_measures_equal_live(run):
@@ -132,38 +142,40 @@ def test_offline_cycles_and_present_measures_equal_live(run):
     assert other_pitch <= 0.05 * len(run.answered), f"{other_pitch} cycles used another pitch"
 
 
-def _prediction_differences(run) -> tuple[list, list]:
-    """Cycles (same pitch sample) whose predicted fields differ, and those whose level does."""
-    differ, levels = [], []
-    for m in run.answered:
-        o = run.offline.get(_ns(m))
-        if o is not None and o.pitch != m.pitch:
-            continue  # the IMU race of the test above
-        fields = [f for f in m.__dataclass_fields__ if f not in ("header", "cycle_time",
-                                                                 "__msgtype__")]  # fmt: skip
-        bad = [f for f in fields if o is None or not _close(getattr(o, f), getattr(m, f))]
-        if bad:
-            differ.append((_ns(m), bad))
-        if o is None or o.level != m.level:
-            levels.append(_ns(m))
-    return differ, levels
-
-
 def test_offline_alert_levels_equal_live(run):
-    """The alert levels agree in nearly every cycle.
+    """With inputs chosen by stamp, the alert levels agree in nearly every cycle.
 
     Valve commands are chosen by stamp (``Monitor._hold_commands``) and hypotheses take turns
     by the stamp grid, but a valve command stamped by the player's clock can reach the node
     after a joint state it precedes in the recorded order (and under load the node's executor
-    reorders callbacks), so some predictions differ (next test); the hysteresis keeps the
-    levels from following such a one-cycle difference.
+    reorders callbacks), so some predictions differ; the hysteresis keeps the levels from
+    following such a one-cycle difference. (Cycles that used another IMU sample, the race of
+    the test above, are left out.)
     """
-    _, levels = _prediction_differences(run)
+    levels = [_ns(m) for m in run.answered
+              if (o := run.offline.get(_ns(m))) is None
+              or (o.pitch == m.pitch and o.level != m.level)]  # fmt: skip
     assert len(levels) <= 0.10 * len(run.answered), f"{len(levels)} of {len(run.answered)}"
 
 
-@pytest.mark.xfail(strict=False, reason="valve commands and callbacks can reach the node in "
-                   "another order than the recorder's: 0-21 % of cycles measured to differ")
-def test_offline_predictions_equal_live(run):
-    differ, _ = _prediction_differences(run)
+def test_offline_with_recorded_inputs_equals_live_bit_for_bit(run):
+    """Given the inputs the node had at each cycle, the offline run is the node, exactly."""
+    fields = [f for f in run.answered[0].__dataclass_fields__
+              if f not in ("cycle_time", "__msgtype__")]  # fmt: skip
+    differ = []
+    for m in run.answered:
+        o = run.replayed.get(_ns(m))
+        bad = [f for f in fields if o is None or not _same(getattr(o, f), getattr(m, f))]
+        if bad:
+            differ.append((_ns(m), bad))
     assert not differ, f"{len(differ)} of {len(run.answered)} cycles differ; first: {differ[:3]}"
+
+
+def _same(a, b) -> bool:
+    """``a`` (rclpy) equals ``b`` (rosbags) bit for bit (NaN equal to NaN), field by field."""
+    if hasattr(b, "__dataclass_fields__"):
+        return all(_same(getattr(a, f), getattr(b, f)) for f in b.__dataclass_fields__
+                   if f != "__msgtype__")  # fmt: skip
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b

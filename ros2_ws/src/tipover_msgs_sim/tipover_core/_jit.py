@@ -32,6 +32,12 @@ def _cache_dir() -> Path:
 
 # Must be set before the first decorated function creates its cache locator.
 numba.config.CACHE_DIR = str(_cache_dir())
+# numba's own thread pool: needs no system OpenMP or TBB, and survives fork (process pools).
+# It must not be entered by two Python threads at once; each process runs one monitor loop.
+numba.config.THREADING_LAYER = "workqueue"
 
 njit = _numba_njit(cache=True, nogil=True, error_model="numpy")
 """Decorator for the core's compiled kernels."""
+
+njit_parallel = _numba_njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+"""Decorator for kernels that spread independent work (``numba.prange``) over the cores."""

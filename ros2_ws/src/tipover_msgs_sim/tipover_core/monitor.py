@@ -2,7 +2,8 @@
 
 :class:`Monitor` is what the predictor node (and the offline bag evaluation) runs. Inputs
 arrive as they come (``on_joint_state``, ``on_pitch``, ``on_valves``), each checked at the
-door; :meth:`Monitor.step` runs one prediction cycle at time ``now``:
+door; :meth:`Monitor.step` runs one prediction cycle at time ``now``
+(:meth:`Monitor.plan`, the rollouts in one parallel call, :meth:`Monitor.finish`):
 
 1. inputs are checked for staleness (no joint state or pitch for ``stale_s``) and the last
    input error; either gives STALE with the reason — never a silent OK;
@@ -17,6 +18,10 @@ door; :meth:`Monitor.step` runs one prediction cycle at time ``now``:
    spreads are taken over them and the alerts use the pessimistic side;
 6. the alert level follows with hysteresis (:mod:`tipover_core.alerts`).
 
+The rollouts of a cycle depend only on its plan, so an offline evaluation can plan many cycles
+in order, run all their rollouts in one parallel call, and finish them in order: the outputs
+are the same bits as cycle by cycle.
+
 Unless a payload is given, it is estimated online from the joint efforts and the arm's
 motion (:mod:`tipover_core.payload`) and the prediction uses the estimate.
 
@@ -29,6 +34,12 @@ compute the same cycles. Only STALE is reported from a clock (``step(now)`` on a
 joint states stop. A valve command older than ``deadman_s`` counts as
 neutral (the machine's own deadman does the same); without any valve input the spool
 openings are inferred from the joint speeds.
+
+What a live node's cycle sees still depends on which base-pitch samples and valve commands had
+arrived when its joint state came. Each output therefore names the newest stamp it had received
+of each (``MonitorOutput.inputs``; the joint states' efforts enter the payload estimate at the
+cycle, not on arrival, so these stamps are the whole of it): an offline run that hands over
+exactly those messages before each cycle reproduces the node's outputs bit for bit.
 """
 
 from __future__ import annotations
@@ -38,7 +49,7 @@ import time
 from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -64,6 +75,8 @@ from tipover_core.predict import (
     BRANCH_STOP,
     BranchResult,
     Predictor,
+    Rollout,
+    combine,
     pessimistic,
     spool_from_velocity,
     spread,
@@ -105,7 +118,7 @@ class MonitorConfig:
     deadman: float = 0.2
     payload: float | None = None
     dt: float = 5e-3
-    band_every: int = 2
+    band_every: int = 3
     payload_band: float = 0.05
     suspension_band: float = 0.3
     thresholds: AlertThresholds = field(default_factory=AlertThresholds)
@@ -146,6 +159,39 @@ class MonitorConfig:
         return cfg
 
 
+class InputStamps(NamedTuple):
+    """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet), valid or
+    not: base pitch, boom valve command, stick valve command.
+    """
+
+    pitch: float = -math.inf
+    boom: float = -math.inf
+    stick: float = -math.inf
+
+
+@dataclass(frozen=True)
+class CyclePlan:
+    """A cycle up to its rollouts (:meth:`Monitor.plan`); :meth:`Monitor.finish` completes it.
+
+    ``stale`` is the reason when the cycle reports STALE (no rollouts then); ``band`` is the
+    hypothesis whose rollout is the third of ``rollouts``, if any.
+    """
+
+    now: float  # [s]
+    started: float  # perf_counter at the start [s]
+    stale: str
+    inputs: InputStamps
+    rollouts: tuple[Rollout, ...] = ()
+    band: tuple[str, int] | None = None
+    stamp: float = math.nan
+    pitch: float = math.nan
+    mass: float = math.nan
+    std: float = math.nan
+    margins: Margins | None = None
+    edge_forces: tuple[float, float] = (math.nan, math.nan)
+    edge_lift: tuple[float, float] = (math.nan, math.nan)
+
+
 @dataclass(frozen=True)
 class MonitorOutput:
     """One prediction cycle's result (core conventions: pitch q3 nose up, SI).
@@ -174,6 +220,7 @@ class MonitorOutput:
     payload_mass: float  # [kg]
     payload_mass_std: float  # [kg]
     cycle_time: float  # compute time of this cycle [s]
+    inputs: InputStamps  # newest input stamps received when the cycle ran
 
     @property
     def level_name(self) -> str:
@@ -202,6 +249,11 @@ class Monitor:
         self._pitch_history: deque[tuple[float, float, float]] = deque(maxlen=16)
         self._valves: tuple[deque[tuple[float, float]], ...] = (deque(maxlen=32),
                                                                 deque(maxlen=32))  # fmt: skip
+        # joint states with efforts, for the payload estimate at the next cycle
+        self._efforts: deque[tuple[float, np.ndarray, np.ndarray, tuple[float, float]]] = deque(
+            maxlen=64
+        )
+        self._newest = [-math.inf, -math.inf, -math.inf]  # see InputStamps
         self._fault: tuple[float, str] | None = None
         self._next_cycle = -math.inf
         self._band: dict[tuple[str, int], BranchResult] = {}
@@ -264,9 +316,8 @@ class Monitor:
             self._reject(stamp, "joint state stamp",
                          f"later than the previous {self._joint[0]:.6f} s", stamp)  # fmt: skip
         self._joint = (stamp, q, qd, eff)
-        if eff is not None and self._pitch_history:
-            _, pitch, rate = self._pitch_at(stamp)
-            self.payload.update(stamp, q[0], q[1], qd[0], qd[1], eff[0], eff[1], pitch, rate)
+        if eff is not None:
+            self._efforts.append(self._joint)  # type: ignore[arg-type]
 
     def on_pitch(self, stamp: float, pitch: float, pitch_rate: float) -> None:
         """Take the base pitch q3 [rad, nose up] and its rate [rad/s].
@@ -274,6 +325,8 @@ class Monitor:
         Raises:
             StateError: non-finite, beyond ±90°, or out of order.
         """
+        if math.isfinite(stamp):
+            self._newest[0] = max(self._newest[0], stamp)
         if not (math.isfinite(stamp) and math.isfinite(pitch) and math.isfinite(pitch_rate)):
             self._reject(stamp, "base pitch", "finite stamp, pitch and rate",
                          (stamp, pitch, pitch_rate))  # fmt: skip
@@ -290,6 +343,8 @@ class Monitor:
         Raises:
             StateError: unknown function, non-finite or out-of-range command.
         """
+        if function in (0, 1) and math.isfinite(stamp):
+            self._newest[1 + function] = max(self._newest[1 + function], stamp)
         if function not in (0, 1):
             self._reject(stamp, "valve function", "0 (boom) or 1 (stick)", function)
         if not (math.isfinite(stamp) and math.isfinite(spool) and abs(spool) <= 1.0):
@@ -307,6 +362,11 @@ class Monitor:
         period = 1.0 / self.config.rate
         self._next_cycle = (math.floor(stamp / period + 1e-6) + 1) * period
         return True
+
+    @property
+    def input_stamps(self) -> InputStamps:
+        """Newest stamps of the pitch and valve inputs received so far."""
+        return InputStamps(*self._newest)
 
     @property
     def last_joint_stamp(self) -> float:
@@ -383,13 +443,36 @@ class Monitor:
             soft[k] *= 1.0 - c.suspension_band
         return mass, std, {"nominal": nominal, "heavy": heavy, "light": light, "soft": soft}
 
+    def _update_payload(self) -> None:
+        """Feed the joint states since the last cycle to the payload estimate, each with the
+        base pitch at its stamp (done at the cycle so that its inputs are the cycle's).
+        """
+        while self._efforts:
+            stamp, q, qd, eff = self._efforts.popleft()
+            if self._pitch_history:
+                _, pitch, rate = self._pitch_at(stamp)
+                self.payload.update(stamp, q[0], q[1], qd[0], qd[1], eff[0], eff[1], pitch, rate)
+
     def step(self, now: float) -> MonitorOutput:
         """Run one prediction cycle at time ``now`` [s] (same clock as the stamps)."""
+        plan = self.plan(now)
+        return self.finish(plan, self.predictor.rollouts(plan.rollouts))
+
+    def plan(self, now: float) -> CyclePlan:
+        """A cycle at ``now`` [s] up to its rollouts: estimation, current margins, and the
+        rollouts to run (nominal hold and stop branches, and a hypothesis when its turn comes).
+        Pass it with the rollouts' results to :meth:`finish`, plans in the order made.
+        """
         t0 = time.perf_counter()
+        inputs = self.input_stamps
+        self._update_payload()
         reason = self._stale_reason(now)
         if reason:
-            alert = self.alerts.update(now, PredictionSummary.invalid(reason))
-            return self._stale_output(alert.level, alert.reason, alert.changed, t0)
+            return CyclePlan(
+                now, t0, reason, inputs, mass=self._parameters()[0],
+                stamp=self._joint[0] if self._joint is not None else math.nan,
+                pitch=self._pitch[1] if self._pitch is not None else math.nan,
+            )  # fmt: skip
         assert self._joint is not None and self._pitch is not None
         stamp, qa, qda, effort = self._joint
         _, pitch, pitch_rate = self._pitch_at(stamp)
@@ -403,30 +486,52 @@ class Monitor:
         _, qdd = forward_dynamics_checked(mp, q, qd, tau, phase)
         cur, forces, heights = self._current(mp, q, qd, qdd, phase)
         x0 = mp[MP.x0]
-        pred = self.predictor.predict(mp, q, qd, h, phase, u)
-        self._update_band(now, mps, q, qd, h, phase, u)
+        rollouts = [Rollout(mp, q, qd, h, phase, u), Rollout(mp, q, qd, h, phase, (0.0, 0.0))]
+        # one hypothesis every band_every cycles, in turn; the turn follows the cycle's place
+        # on the stamp grid, so a replay refreshes the same ones
+        k = round(now * self.config.rate)
+        band = None
+        if k % self.config.band_every == 0:
+            band = _BAND[(k // self.config.band_every) % len(_BAND)]
+            name, branch = band
+            rollouts.append(Rollout(mps[name], q, qd, h, phase,
+                                    u if branch == BRANCH_HOLD else (0.0, 0.0)))  # fmt: skip
+        return CyclePlan(
+            now=now, started=t0, stale="", inputs=inputs, rollouts=tuple(rollouts), band=band,
+            stamp=stamp, pitch=pitch, mass=mass, std=std, margins=cur, edge_forces=forces,
+            edge_lift=(max(0.0, heights[0] - x0), max(0.0, heights[1] - x0)),
+        )  # fmt: skip
+
+    def finish(self, plan: CyclePlan, results: Sequence[BranchResult]) -> MonitorOutput:
+        """Complete ``plan`` with the results of its rollouts (in order): the alert."""
+        if plan.stale:
+            alert = self.alerts.update(plan.now, PredictionSummary.invalid(plan.stale))
+            return self._stale_output(plan, alert.level, alert.reason, alert.changed)
+        pred = combine(results[0], results[1], self.config.horizon)
+        if plan.band is not None:
+            self._band[plan.band] = results[2]
         nominal = {BRANCH_HOLD: pred.hold, BRANCH_STOP: pred.stop}
         both = pessimistic([pred.hold, pred.stop])
         worst = pessimistic([pred.hold, pred.stop, *self._band.values()])
         summary = PredictionSummary(worst.min_margin, worst.time_to_liftoff,
                                     worst.time_to_no_return, pred.horizon,
                                     abs(worst.peak_pitch), worst.max_lift)  # fmt: skip
-        alert = self.alerts.update(now, summary)
+        alert = self.alerts.update(plan.now, summary)
         # spread: how far each hypothesis moves a score from the nominal run of its branch
         margin_spread = max((abs(r.min_margin - nominal[b].min_margin)
                              for (_, b), r in self._band.items()), default=0.0)  # fmt: skip
         lift_spread = max((abs(spread([r.time_to_liftoff, nominal[b].time_to_liftoff]))
                            for (_, b), r in self._band.items()), default=0.0)  # fmt: skip
         return MonitorOutput(
-            stamp=stamp, level=alert.level, reason=alert.reason, changed=alert.changed,
-            margins=cur, edge_forces=forces,
-            edge_lift=(max(0.0, heights[0] - x0), max(0.0, heights[1] - x0)),
-            pitch=pitch, horizon=pred.horizon, branch=pred.branch,
+            stamp=plan.stamp, level=alert.level, reason=alert.reason, changed=alert.changed,
+            margins=plan.margins, edge_forces=plan.edge_forces, edge_lift=plan.edge_lift,
+            pitch=plan.pitch, horizon=pred.horizon, branch=pred.branch,
             predicted_min_margin=both.min_margin, predicted_min_margin_spread=margin_spread,
             predicted_peak_pitch=both.peak_pitch, time_to_liftoff=both.time_to_liftoff,
             time_to_liftoff_spread=lift_spread, time_to_no_return=both.time_to_no_return,
-            time_to_tipover=worst.time_to_no_return, payload_mass=mass, payload_mass_std=std,
-            cycle_time=time.perf_counter() - t0,
+            time_to_tipover=worst.time_to_no_return, payload_mass=plan.mass,
+            payload_mass_std=plan.std, cycle_time=time.perf_counter() - plan.started,
+            inputs=plan.inputs,
         )  # fmt: skip
 
     def _current(self, mp: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
@@ -444,30 +549,15 @@ class Monitor:
         suspension(mp, q, qd, phase, tau_s, e)
         return cur, (float(e[2]), float(e[3])), (float(e[0]), float(e[1]))
 
-    def _update_band(self, now: float, mps: dict[str, np.ndarray], q: np.ndarray,
-                     qd: np.ndarray, h: np.ndarray, phase: int,
-                     u: tuple[float, float]) -> None:  # fmt: skip
-        """Roll one hypothesis forward every ``band_every`` cycles, in turn. The turn follows
-        the cycle's place on the stamp grid, so a replay refreshes the same ones.
-        """
-        k = round(now * self.config.rate)
-        if k % self.config.band_every == 0:
-            name, branch = _BAND[(k // self.config.band_every) % len(_BAND)]
-            self._band[(name, branch)] = self.predictor.branch(
-                mps[name], q, qd, h, phase, u if branch == BRANCH_HOLD else (0.0, 0.0)
-            )
-
-    def _stale_output(self, level: AlertLevel, reason: str, changed: bool,
-                      t0: float) -> MonitorOutput:  # fmt: skip
+    def _stale_output(self, plan: CyclePlan, level: AlertLevel, reason: str,
+                      changed: bool) -> MonitorOutput:  # fmt: skip
         nan = math.nan
-        stamp = self._joint[0] if self._joint is not None else nan
-        pitch = self._pitch[1] if self._pitch is not None else nan
         return MonitorOutput(
-            stamp=stamp, level=level, reason=reason, changed=changed, margins=None,
-            edge_forces=(nan, nan), edge_lift=(nan, nan), pitch=pitch,
+            stamp=plan.stamp, level=level, reason=reason, changed=changed, margins=None,
+            edge_forces=(nan, nan), edge_lift=(nan, nan), pitch=plan.pitch,
             horizon=self.config.horizon, branch=BRANCH_NONE, predicted_min_margin=nan,
             predicted_min_margin_spread=nan, predicted_peak_pitch=nan, time_to_liftoff=nan,
             time_to_liftoff_spread=nan, time_to_no_return=nan, time_to_tipover=nan,
-            payload_mass=self._parameters()[0], payload_mass_std=nan,
-            cycle_time=time.perf_counter() - t0,
+            payload_mass=plan.mass, payload_mass_std=nan,
+            cycle_time=time.perf_counter() - plan.started, inputs=plan.inputs,
         )  # fmt: skip

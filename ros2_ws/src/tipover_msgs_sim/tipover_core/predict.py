@@ -3,11 +3,15 @@
 A sudden stop can itself tip the machine (the load's deceleration), so the predictor runs the
 same model forward twice from the estimated state — once with the current valve commands held,
 once with every spool returned to neutral — and reports the worse branch.
+
+Rollouts are independent of each other, so :meth:`Predictor.rollouts` runs any number of them
+(branches, parameter hypotheses, the cycles of a whole bag) in one call spread over the cores.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +25,7 @@ from tipover_core.rollout import (
     R_PEAK_PITCH,
     R_T_LIFTOFF,
     R_T_NO_RETURN,
+    rollout_batch,
     rollout_kernel,
 )
 
@@ -51,6 +56,26 @@ class BranchResult:
 
 
 @dataclass(frozen=True)
+class Rollout:
+    """One rollout to run: from ``(q, q̇, h)`` in ``phase`` with valve commands ``u`` held.
+
+    Attributes:
+        mp: packed mechanical parameters (``LogLoaderModel.mp``, or a hypothesis).
+        q, qd: generalized coordinates (5,) and rates (5,) [m, rad, m/s, rad/s].
+        h: hydraulic state (6,) (see :mod:`tipover_core.hydraulics`).
+        phase: 1 rotating about the rear edge, 2 about the front edge.
+        u: boom and stick spool commands in [-1, 1].
+    """
+
+    mp: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    h: np.ndarray
+    phase: int
+    u: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class Prediction:
     """The worse of the two branches, and both for inspection."""
 
@@ -67,8 +92,9 @@ class Predictor:
     Args:
         hp: packed hydraulic parameters (``LogLoaderModel.hp``).
         horizon: prediction horizon [s].
-        dt: rollout integration step [s] (5 ms is stable and accurate for the bundled
-            hydraulics; see bench/bench_rollout.py).
+        dt: rollout integration step [s]. 5 ms: the stiffest chamber-pressure mode of the
+            bundled hydraulics (a real eigenvalue down to about -590 1/s in the scenarios)
+            puts RK4's stability limit near 5 ms.
         check_every: score every n-th step.
         max_pitch: the base counts as fallen beyond this pitch [rad].
 
@@ -87,6 +113,7 @@ class Predictor:
         self._y = np.empty(NY)
         self._out = np.empty(N_RESULT)
         self._u = np.empty(2)
+        self._batch: tuple[np.ndarray, ...] = ()
 
     def branch(self, mp: np.ndarray, q: np.ndarray, qd: np.ndarray, h: np.ndarray, phase: int,
                u: tuple[float, float]) -> BranchResult:  # fmt: skip
@@ -97,14 +124,42 @@ class Predictor:
                        self.check_every, self.max_pitch, self._out)  # fmt: skip
         return BranchResult.from_array(self._out)
 
+    def rollouts(self, jobs: Sequence[Rollout]) -> list[BranchResult]:
+        """Run ``jobs`` in one parallel call; results in the same order.
+
+        Each result is bit for bit what :meth:`branch` gives for the same job.
+        """
+        n = len(jobs)
+        if not n:
+            return []
+        if not self._batch or self._batch[0].shape[0] < n:
+            size = max(n, 2 * self._batch[0].shape[0] if self._batch else 4)
+            self._batch = (np.empty((size, jobs[0].mp.size)), np.empty((size, NY)),
+                           np.empty(size, dtype=np.int64), np.empty((size, 2)),
+                           np.empty((size, N_RESULT)))  # fmt: skip
+        mps, ys, phases, us, outs = (a[:n] for a in self._batch)
+        for j, job in enumerate(jobs):
+            mps[j] = job.mp
+            ys[j, :5], ys[j, 5:10], ys[j, 10:] = job.q, job.qd, job.h
+            phases[j] = job.phase
+            us[j] = job.u
+        rollout_batch(mps, self.hp, ys, phases, us, self.dt, self.nsteps, self.check_every,
+                      self.max_pitch, outs)  # fmt: skip
+        return [BranchResult.from_array(outs[j]) for j in range(n)]
+
     def predict(self, mp: np.ndarray, q: np.ndarray, qd: np.ndarray, h: np.ndarray,
                 phase: int, u_hold: tuple[float, float]) -> Prediction:  # fmt: skip
-        """Both branches from the same state; the worse one decides."""
-        hold = self.branch(mp, q, qd, h, phase, u_hold)
-        stop = self.branch(mp, q, qd, h, phase, (0.0, 0.0))
-        if stop.badness() > hold.badness():
-            return Prediction(BRANCH_STOP, stop, hold, stop, self.horizon)
-        return Prediction(BRANCH_HOLD, hold, hold, stop, self.horizon)
+        """Both branches from the same state (in parallel); the worse one decides."""
+        hold, stop = self.rollouts([Rollout(mp, q, qd, h, phase, u_hold),
+                                    Rollout(mp, q, qd, h, phase, (0.0, 0.0))])  # fmt: skip
+        return combine(hold, stop, self.horizon)
+
+
+def combine(hold: BranchResult, stop: BranchResult, horizon: float) -> Prediction:
+    """The prediction of the two branches: the worse one decides."""
+    if stop.badness() > hold.badness():
+        return Prediction(BRANCH_STOP, stop, hold, stop, horizon)
+    return Prediction(BRANCH_HOLD, hold, hold, stop, horizon)
 
 
 def pessimistic(results: list[BranchResult]) -> BranchResult:

@@ -22,7 +22,9 @@ import math
 
 import numpy as np
 
-from tipover_core._jit import njit
+import numba
+
+from tipover_core._jit import njit, njit_parallel
 from tipover_core.integrator import (
     CONTACT_COMPLIANT,
     DRIVE_VALVES,
@@ -129,3 +131,15 @@ def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, ou
             out[R_T_NO_RETURN] = t
         if fell:
             break
+
+
+@njit_parallel
+def rollout_batch(mps, hp, y0s, phases, us, dt, nsteps, check_every, max_pitch, outs):
+    """Independent rollouts ``j`` of :func:`rollout_kernel` (mechanical parameters ``mps[j]``,
+    start ``y0s[j]`` in ``phases[j]``, commands ``us[j]``) spread over the cores; results in
+    ``outs[j]``. Each rollout's arithmetic is that of the serial kernel, so the results are
+    the same bits whatever the number of threads.
+    """
+    for j in numba.prange(y0s.shape[0]):
+        rollout_kernel(mps[j], hp, y0s[j], phases[j], us[j], dt, nsteps, check_every,
+                       max_pitch, outs[j])  # fmt: skip

@@ -223,11 +223,19 @@ def stability_margin(out: MonitorOutput, t: float) -> StabilityMargin:
         payload_mass=float(out.payload_mass),
         payload_mass_std=float(out.payload_mass_std),
         cycle_time=float(out.cycle_time),
+        input_pitch_stamp=_input_stamp(out.inputs.pitch),
+        input_boom_valve_stamp=_input_stamp(out.inputs.boom),
+        input_stick_valve_stamp=_input_stamp(out.inputs.stick),
     )
     m = out.margins
     for field, attr in _CURRENT_MEASURES.items():
         setattr(msg, field, math.nan if m is None else float(getattr(m, attr)))
     return msg
+
+
+def _input_stamp(t: float) -> Time:
+    """Stamp of an input time [s]; zero for none (``-inf``)."""
+    return s_to_stamp(t) if math.isfinite(t) and t >= 0.0 else Time()
 
 
 def tipover_alert(out: MonitorOutput, t: float) -> TipoverAlert:

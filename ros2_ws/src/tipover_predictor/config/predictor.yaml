@@ -10,7 +10,7 @@ tipover_predictor:
     stale_s: 0.2              # [s] joint state or pitch older than this gives STALE
     deadman_s: 0.2            # [s] a valve command older than this counts as neutral
     rollout_dt_s: 0.005       # [s] rollout integration step
-    band_every: 2             # cycles between two rollouts of the parameter hypotheses
+    band_every: 3             # cycles between two rollouts of the parameter hypotheses
     payload_band: 0.05        # [1] half-width of the payload hypotheses around a given payload
     suspension_band: 0.3      # [1] relative stiffness and damping drop of the soft hypothesis
     pitch_source: imu         # imu (/base/imu) | base_state (/base/state)

@@ -39,7 +39,7 @@ _CONFIG = {  # MonitorConfig key: (default, description)
     "deadman_s": (0.2, "valve command age that counts as neutral [s]"),
     "payload_kg": (-1.0, "payload [kg]; negative or NaN: estimated online"),
     "rollout_dt_s": (5e-3, "rollout step [s]"),
-    "band_every": (2, "cycles between two hypothesis rollouts"),
+    "band_every": (3, "cycles between two hypothesis rollouts"),
     "payload_band": (0.05, "half-width of the payload hypotheses around a given payload [1]"),
     "suspension_band": (0.3, "relative stiffness and damping drop of the soft hypothesis [1]"),
 }

@@ -77,7 +77,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     csv_path = args.csv or (Path(output).with_suffix(".csv") if output else None)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     ev = evaluate_bag(
-        args.bag, settings=settings, output=output, csv_path=csv_path, progress=progress
+        args.bag,
+        settings=settings,
+        output=output,
+        csv_path=csv_path,
+        progress=progress,
+        inputs=args.inputs,
     )
     print(format_summary(ev.summary))
     if output:
@@ -156,6 +161,13 @@ def add_bag_commands(subparsers: argparse._SubParsersAction) -> None:
         "--pitch-source",
         choices=("imu", "base_state", "auto"),
         help="base pitch from /base/imu or /base/state (default: auto, imu first)",
+    )
+    p.add_argument(
+        "--inputs",
+        choices=("stamps", "recorded"),
+        default="stamps",
+        help="inputs of each cycle: all logged before its joint state (stamps, default), or "
+        "exactly those the live node had (recorded: from the bag's /tipover/margin)",
     )
     p.add_argument(
         "--progress",

@@ -8,11 +8,18 @@ their recorded (log-time) order instead of subscriptions: each joint state goes 
 period while the joint states have stopped for longer than ``stale_s`` (the clock being the
 latest input stamp). Alerts are emitted on level changes and every ``alert_heartbeat_s``.
 The same bag and settings always give the same outputs (``cycle_time``, the wall-clock
-compute time, is written as 0). They are the live node's for the same stamps when the node saw
-the same inputs in the same order, so: the bag must hold every input since the node started
-(the online payload estimate remembers them all; a given ``payload_kg`` does not), and the
-valve commands, which the monitor takes in arrival order, may reach the node's executor in
-another order than the recorder (``tests/bags/test_live.py`` measures both).
+compute time, is written as 0). Cycles are planned in order and their rollouts run in batches
+spread over the cores (``batch``), which changes no bit of them.
+
+Which inputs a cycle sees: with ``inputs="stamps"`` (the default), every pitch sample and valve
+command logged before the joint state that starts the cycle. A live node may have had fewer
+(an IMU sample still in flight) or more (a command the recorder logged late), so its outputs
+can differ in a few cycles. With ``inputs="recorded"``, each cycle that the live node answered
+on the bag's ``/tipover/margin`` gets exactly the pitch samples and valve commands the node
+had received then (the message's ``input_*_stamp`` fields): its outputs are then the node's, bit
+for bit, provided the bag holds every input since the node started (the online payload
+estimate remembers them all; a given ``payload_kg`` does not). ``tests/bags/test_live.py``
+checks both on a live run.
 
 :func:`evaluate_bag` writes the margins and alerts to a new bag (``/tipover/margin``,
 ``/tipover/alert``) and a CSV, and returns the :class:`~.summary.BagSummary` against the
@@ -25,7 +32,7 @@ import csv
 import dataclasses
 import logging
 import math
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -37,7 +44,7 @@ import yaml
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
-from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
+from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
 from tipover_predictor.bags.reader import BagReader
@@ -138,6 +145,37 @@ class Settings:
         }
 
 
+INPUT_MODES = ("stamps", "recorded")
+"""How cycles choose their inputs (see the module docstring)."""
+
+_STAMP_SLACK_NS = 1_000
+"""A recorded input stamp went through float seconds (sub-microsecond rounding at epoch times);
+messages are far more than this apart."""
+
+RecordedInputs = Mapping[int, tuple[int, int, int]]
+"""Cycle stamp [ns] -> newest pitch, boom and stick valve stamps the live node had [ns]."""
+
+
+def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int]]:
+    """The inputs the live node had at each of its cycles, from the bag's ``/tipover/margin``.
+
+    Raises:
+        BagError: the bag has no decodable ``/tipover/margin``.
+    """
+    if MARGIN_TOPIC not in reader.topics or MARGIN_TOPIC in reader.undecodable:
+        why = reader.undecodable.get(MARGIN_TOPIC, "no such topic")
+        raise BagError(reader.path, f"inputs=recorded needs the live {MARGIN_TOPIC} ({why})")
+    out = {}
+    for m in reader.messages([MARGIN_TOPIC]):
+        msg = reader.decode(m)
+        out[convert.stamp_to_ns(msg.header.stamp)] = (
+            convert.stamp_to_ns(msg.input_pitch_stamp),
+            convert.stamp_to_ns(msg.input_boom_valve_stamp),
+            convert.stamp_to_ns(msg.input_stick_valve_stamp),
+        )
+    return out
+
+
 @dataclass(frozen=True)
 class Cycle:
     """One prediction cycle's output, when (``log_ns``) and whether an alert went out with it."""
@@ -153,9 +191,16 @@ class OfflinePredictor:
 
     Args:
         settings: the predictor's settings (``pitch_source`` must be resolved: imu|base_state).
+        batch: cycles planned before their rollouts run in one parallel call; :meth:`feed`
+            returns cycles once a batch is full and :meth:`flush` the rest. 1: each cycle at
+            once, like the node.
+        recorded: the live node's inputs per cycle (:func:`recorded_inputs`); pitch and
+            valve messages are then handed over with :meth:`preload` (all of them, before the
+            first :meth:`feed`), and each cycle gets those the node had.
     """
 
-    def __init__(self, settings: Settings) -> None:
+    def __init__(self, settings: Settings, batch: int = 1,
+                 recorded: RecordedInputs | None = None) -> None:  # fmt: skip
         """Build the monitor the node would build from ``settings``."""
         if settings.pitch_source not in PITCH_SOURCES:
             raise ModelError(
@@ -171,6 +216,12 @@ class OfflinePredictor:
         self._clock = -math.inf  # latest input stamp [s]
         self._next_tick = -math.inf
         self._last_alert = -math.inf
+        self._batch = max(1, batch)
+        self._pending: list[tuple[int, float, CyclePlan]] = []
+        self._recorded = recorded
+        self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
+        self.incomplete: list[float] = []
+        """Stamps [s] of the cycles whose recorded inputs the bag does not hold in full."""
 
     @property
     def topics(self) -> tuple[str, ...]:
@@ -181,41 +232,94 @@ class OfflinePredictor:
         self.skipped[topic] += 1
         self.first_reason.setdefault(topic, str(err))
 
-    def _cycle(self, log_ns: int, t: float, stamp: float | None) -> Cycle:
-        out = self.monitor.step(t if stamp is None else stamp)
-        out = dataclasses.replace(out, cycle_time=0.0)  # wall time is not reproducible
-        alert = out.changed or t - self._last_alert >= self.settings.alert_heartbeat_s
-        if alert:
-            self._last_alert = t
-        return Cycle(log_ns, t, out, alert)
+    def _cycle(self, log_ns: int, t: float, stamp: float | None) -> list[Cycle]:
+        self._pending.append((log_ns, t, self.monitor.plan(t if stamp is None else stamp)))
+        return self.flush() if len(self._pending) >= self._batch else []
 
-    def feed(self, topic: str, log_ns: int, msg: Any) -> list[Cycle]:
-        """Hand over one message; returns the cycles it triggers (0, 1, or timer cycles)."""
+    def flush(self) -> list[Cycle]:
+        """Run the rollouts of the planned cycles and return those cycles, in order."""
+        plans = [p for _, _, p in self._pending]
+        results = self.monitor.predictor.rollouts([r for p in plans for r in p.rollouts])
+        cycles, k = [], 0
+        for log_ns, t, plan in self._pending:
+            n = len(plan.rollouts)
+            out = self.monitor.finish(plan, results[k:k + n])
+            k += n
+            out = dataclasses.replace(out, cycle_time=0.0)  # wall time is not reproducible
+            alert = out.changed or t - self._last_alert >= self.settings.alert_heartbeat_s
+            if alert:
+                self._last_alert = t
+            cycles.append(Cycle(log_ns, t, out, alert))
+        self._pending.clear()
+        return cycles
+
+    def preload(self, topic: str, log_ns: int, msg: Any) -> None:
+        """Hold a pitch or valve message back for the cycles that had it (``recorded``)."""
+        self._held[topic].append((convert.stamp_to_ns(msg.header.stamp), log_ns, msg))
+
+    def _release(self, limits: tuple[int, int, int] | None, log_ns: int) -> None:
+        """Hand over the held messages up to the recorded stamps or, without them, those
+        logged up to ``log_ns``.
+        """
+        for i, topic in enumerate(self.topics[1:]):
+            held = self._held[topic]
+            while held and (held[0][1] <= log_ns if limits is None
+                            else held[0][0] <= limits[i] + _STAMP_SLACK_NS):  # fmt: skip
+                self._take(topic, held.popleft()[2])
+
+    def _complete(self, limits: tuple[int, int, int]) -> bool:
+        """Whether the monitor now has the newest inputs the node had (none missing from the
+        bag, e.g. by a recorder that discovered a publisher later than the node).
+        """
+        have = (round(t * 1e9) if math.isfinite(t) else 0 for t in self.monitor.input_stamps)
+        return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits, strict=True))
+
+    def _take(self, topic: str, msg: Any) -> None:
         m = self.monitor
-        cycles = []
         try:
-            if topic == JOINT_TOPIC:
-                fields = convert.joint_state_fields(msg)
-                self._clock = max(self._clock, fields[0])
-                m.on_joint_state(*fields)
-                if m.cycle_due(fields[0]):
-                    cycles.append(self._cycle(log_ns, fields[0], fields[0]))
-                return cycles
             if topic == self.pitch_topic:
                 stamp, q3, q3_rate = self._pitch_of(msg)
                 self._clock = max(self._clock, stamp)
                 m.on_pitch(stamp, q3, q3_rate)
-            elif topic in VALVE_TOPICS:
+            else:
                 stamp = convert.stamp_to_s(msg.header.stamp)
                 m.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
         except StateError as err:
             self._reject(topic, err)
-        # the node's timer: STALE cycles while the joint states have stopped
+
+    def feed(self, topic: str, log_ns: int, msg: Any) -> list[Cycle]:
+        """Hand over one message; returns the cycles finished by it (with ``batch`` 1: those
+        it triggers, 0, 1, or timer cycles).
+        """
+        m = self.monitor
+        if topic != JOINT_TOPIC:
+            self._take(topic, msg)
+            return self._timer(log_ns)
+        try:
+            fields = convert.joint_state_fields(msg)
+            self._clock = max(self._clock, fields[0])
+            m.on_joint_state(*fields)
+        except StateError as err:
+            self._reject(topic, err)
+            return self._timer(log_ns)
+        if not m.cycle_due(fields[0]):
+            return []
+        if self._recorded is not None:
+            # the live node's view where it answered this stamp; else the bag's up to here
+            limits = self._recorded.get(convert.stamp_to_ns(msg.header.stamp))
+            self._release(limits, log_ns)
+            if limits is not None and not self._complete(limits):
+                self.incomplete.append(fields[0])
+        return self._cycle(log_ns, fields[0], fields[0])
+
+    def _timer(self, log_ns: int) -> list[Cycle]:
+        """The node's timer: STALE cycles while the joint states have stopped."""
         now = self._clock
+        m = self.monitor
         if now - m.last_joint_stamp > self.settings.monitor.stale and now >= self._next_tick:
             self._next_tick = now + self._period
-            cycles.append(self._cycle(log_ns, now, None))
-        return cycles
+            return self._cycle(log_ns, now, None)
+        return []
 
 
 def resolve_pitch_source(reader: BagReader, requested: str) -> str:
@@ -262,6 +366,13 @@ class Evaluation:
     summary: BagSummary
     cycles: list[Cycle]
     skipped: Mapping[str, int]
+    incomplete: list[float] = field(default_factory=list)
+    """``inputs="recorded"``: stamps [s] of the cycles whose inputs the bag lacks in part."""
+
+
+def _csv_value(v: Any) -> str:
+    """A field as CSV text: numbers exactly (repr), stamps as integer nanoseconds."""
+    return str(convert.stamp_to_ns(v)) if hasattr(v, "nanosec") else repr(v)
 
 
 def _write_csv(path: Path, cycles: list[Cycle], t0: float) -> None:
@@ -276,7 +387,7 @@ def _write_csv(path: Path, cycles: list[Cycle], t0: float) -> None:
                     repr(c.time),
                     c.out.level_name,
                     c.out.reason,
-                    *(repr(getattr(msg, name)) for name, _ in _MARGIN_FIELDS),
+                    *(_csv_value(getattr(msg, name)) for name, _ in _MARGIN_FIELDS),
                 ]
             )
 
@@ -288,6 +399,8 @@ def evaluate_bag(
     output: str | Path | None = None,
     csv_path: str | Path | None = None,
     progress: bool = False,
+    inputs: str = "stamps",
+    batch: int = 64,
 ) -> Evaluation:
     """Re-run the predictor over ``bag``; write margins and alerts to ``output`` and a CSV.
 
@@ -297,11 +410,15 @@ def evaluate_bag(
         output: bag directory to create with /tipover/margin and /tipover/alert, or None.
         csv_path: CSV file of every cycle, or None.
         progress: show a progress bar (stderr).
+        inputs: ``stamps`` or ``recorded`` (the live node's view; needs its /tipover/margin).
+        batch: cycles whose rollouts run in one parallel call.
 
     Raises:
         BagError: the bag is unreadable, lacks a needed topic, or holds no usable joint state.
         ModelError: invalid settings.
     """
+    if inputs not in INPUT_MODES:
+        raise ModelError(f"inputs: expected one of {INPUT_MODES}, got {inputs!r}")
     settings = settings or Settings()
     with BagReader(bag) as reader:
         joints = reader.topics.get(JOINT_TOPIC)
@@ -315,32 +432,48 @@ def evaluate_bag(
         settings = dataclasses.replace(
             settings, pitch_source=resolve_pitch_source(reader, settings.pitch_source)
         )
-        predictor = OfflinePredictor(settings)
+        recorded = recorded_inputs(reader) if inputs == "recorded" else None
+        predictor = OfflinePredictor(settings, batch, recorded)
         wanted = sorted(t for t in {*predictor.topics, BASE_TOPIC} if t in reader.topics)
         for topic in wanted:
             if topic in reader.undecodable:
                 log.warning("%s: skipping %s: %s", reader.path, topic, reader.undecodable[topic])
         wanted = [t for t in wanted if t not in reader.undecodable]
+        # recorded inputs: the pitch and valve messages first, held for the cycles that had them
+        held = [t for t in wanted if t in predictor.topics[1:]] if recorded is not None else []
+        fed = [t for t in wanted if t not in held or t == BASE_TOPIC]
         truth = GroundTruth()
         cycles: list[Cycle] = []
         undecoded: Counter[str] = Counter()
-        total = sum(reader.topics[t].count for t in wanted)
+        total = sum(reader.topics[t].count for t in held + fed)
         with _progress(total, progress) as advance:
-            for i, m in enumerate(reader.messages(wanted)):
-                if i % 500 == 0:
-                    advance(500 if i else 0)
-                try:
-                    msg = reader.decode(m)
-                except BagError as err:
-                    undecoded[m.topic] += 1
-                    predictor.first_reason.setdefault(m.topic, err.cause)
-                    continue
-                if m.topic == BASE_TOPIC:
-                    truth.add(msg)
-                    if predictor.pitch_topic != BASE_TOPIC:
+            for stage, topics in (("held", held), ("fed", fed)):
+                for i, m in enumerate(reader.messages(topics) if topics else ()):
+                    if i % 500 == 0:
+                        advance(500 if i else 0)
+                    try:
+                        msg = reader.decode(m)
+                    except BagError as err:
+                        if stage == "held" or m.topic not in held:  # count each message once
+                            undecoded[m.topic] += 1
+                            predictor.first_reason.setdefault(m.topic, err.cause)
                         continue
-                cycles.extend(predictor.feed(m.topic, m.log_ns, msg))
+                    if stage == "held":
+                        predictor.preload(m.topic, m.log_ns, msg)
+                        continue
+                    if m.topic == BASE_TOPIC:
+                        truth.add(msg)
+                    if m.topic in predictor.topics and m.topic not in held:
+                        cycles.extend(predictor.feed(m.topic, m.log_ns, msg))
+            cycles.extend(predictor.flush())
     skipped = predictor.skipped + undecoded
+    if predictor.incomplete:
+        log.warning(
+            "%s: %d cycle(s) between %.3f s and %.3f s had inputs the bag does not hold (a "
+            "recorder that started or discovered a publisher later than the node): their "
+            "outputs, and later ones that remember them, can differ from the node's",
+            bag, len(predictor.incomplete), predictor.incomplete[0], predictor.incomplete[-1],
+        )  # fmt: skip
     for topic, n in skipped.items():
         log.warning(
             "%s: skipped %d %s message(s): %s", bag, n, topic, predictor.first_reason[topic]
@@ -355,7 +488,7 @@ def evaluate_bag(
         _write_bag(Path(output), cycles, settings)
     if csv_path is not None:
         _write_csv(Path(csv_path), cycles, summary.t0)
-    return Evaluation(summary, cycles, dict(skipped))
+    return Evaluation(summary, cycles, dict(skipped), predictor.incomplete)
 
 
 def _write_bag(path: Path, cycles: list[Cycle], settings: Settings) -> None:
