@@ -7,9 +7,10 @@ domain of its own (localhost discovery): the paper's pick-and-place is stepped h
 time and published at 100 Hz as ``/joint_states`` and ``/base/imu``, each stamped just before
 it is sent, with the valve commands at 50 Hz. Every ``/tipover/margin`` carries the stamp of
 the joint state it answers, so its end-to-end latency is its arrival time minus that stamp
-(one machine, one clock). The latency includes the wait for the predictor's next cycle (up to
-one period, 20 ms at 50 Hz), which dominates it. The predictor's compute time per cycle is the
-margin's ``cycle_time``. Figures vary with the machine's load.
+(one machine, one clock). A cycle starts when the joint state that crosses the next point of the
+50 Hz grid arrives, so the latency is DDS transport both ways plus the cycle's compute time
+(the margin's ``cycle_time``), which dominates it. The predictor process's CPU share (all its
+threads, from ``/proc``) is taken over the scripted run. Figures vary with the machine's load.
 """
 
 from __future__ import annotations
@@ -31,6 +32,12 @@ def _parse() -> argparse.Namespace:
     parser.add_argument("--rate-hz", type=float, default=50.0, help="predictor rate [Hz] (50)")
     parser.add_argument("--domain-id", type=int, default=1 + os.getpid() % 101)
     return parser.parse_args()
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User plus system CPU time of a process, all threads [s] (Linux ``/proc``)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main() -> None:
@@ -111,9 +118,11 @@ def main() -> None:
                 sys.exit("the predictor gave no valid margin within 120 s")
             executor.spin_once(timeout_sec=0.05)
         running[0] = True
-        end = time.monotonic() + args.duration
+        cpu0, wall0 = _cpu_seconds(predictor.pid), time.monotonic()
+        end = wall0 + args.duration
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        cpu = (_cpu_seconds(predictor.pid) - cpu0) / (time.monotonic() - wall0)
     finally:
         predictor.send_signal(signal.SIGINT)
         predictor.wait(timeout=10)
@@ -134,6 +143,7 @@ def main() -> None:
             f"{name:22s} {mid} {np.median(ms):6.2f} ms   p99 {np.percentile(ms, 99):6.2f} ms"
             f"   max {ms.max():6.2f} ms"
         )
+    print(f"predictor process CPU  {cpu * 100:.1f} % of one core (DDS, messages and monitor)")
 
 
 if __name__ == "__main__":

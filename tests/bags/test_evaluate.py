@@ -58,6 +58,79 @@ def test_reproduces_the_margins_recorded_in_the_bag(short_bag, tmp_path):
             assert _same(getattr(r, f), getattr(o, f)), f
 
 
+def test_batched_rollouts_and_recorded_inputs_change_no_bit(short_bag):
+    """Cycle by cycle, in batches, and with the inputs the bag's predictor had: the same."""
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    runs = [evaluate_bag(short_bag, batch=1), evaluate_bag(short_bag, batch=64),
+            evaluate_bag(short_bag, inputs="recorded", batch=7)]  # fmt: skip
+    assert not runs[2].incomplete
+    for other in runs[1:]:
+        assert _outputs(other) == _outputs(runs[0])
+
+
+def _outputs(ev) -> list[str]:
+    """Each cycle's output as exact text (repr of floats round-trips; NaN equals NaN)."""
+    return [repr(c.out) for c in ev.cycles]
+
+
+def _rewrite(src: Path, dst: Path, edit) -> None:
+    """Copy a bag, each message through ``edit(topic, log_ns, data) -> (log_ns, data) | None``."""
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_predictor.bags.writer import BagWriter
+
+    with BagReader(src) as r, BagWriter(dst) as w:
+        for name, t in r.topics.items():
+            w.add_topic(name, t.msgtype, t.offered_qos)
+        for m in r.messages():
+            kept = edit(m.topic, m.log_ns, m.data)
+            if kept is not None:
+                w.write(m.topic, kept[1], kept[0])
+
+
+def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
+    """A valve command the recorder logged only after the cycle that used it: by stamps the
+    offline run misses it there, with the recorded inputs it has it, as the node had."""
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    late = 50_000_000  # 50 ms: from 1.5 s on, logged 2.5 cycles after it was sent
+    t0 = None
+
+    def delay_valves(topic, log_ns, data):
+        nonlocal t0
+        t0 = t0 or log_ns
+        later = topic.startswith("/valves/") and log_ns - t0 >= 1.5e9
+        return (log_ns + late if later else log_ns), data
+
+    _rewrite(short_bag, tmp_path / "late", delay_valves)
+    reference = _outputs(evaluate_bag(short_bag))
+    by_stamp = _outputs(evaluate_bag(tmp_path / "late"))
+    replayed = evaluate_bag(tmp_path / "late", inputs="recorded")
+    assert not replayed.incomplete
+    assert _outputs(replayed) == reference
+    assert by_stamp != reference  # the stamp rule saw the late commands later
+
+
+def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, caplog):
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    t0 = None
+
+    def drop_boom(topic, log_ns, data):
+        nonlocal t0
+        t0 = t0 or log_ns
+        return None if topic == "/valves/boom" and log_ns - t0 < 2.0e9 else (log_ns, data)
+
+    _rewrite(short_bag, tmp_path / "dropped", drop_boom)
+    ev = evaluate_bag(tmp_path / "dropped", inputs="recorded")
+    assert ev.incomplete and ev.incomplete[-1] - ev.cycles[0].time < 2.0 + 1e-3
+    assert "inputs the bag does not hold" in caplog.text
+    with pytest.raises(Exception, match="needs the live /tipover/margin"):
+        _rewrite(short_bag, tmp_path / "no_margins",
+                 lambda topic, log_ns, data: None if topic == "/tipover/margin" else (log_ns, data))
+        evaluate_bag(tmp_path / "no_margins", inputs="recorded")
+
+
 def test_outputs_bag_csv_and_alerts(short_bag, tmp_path):
     from rosbags.highlevel import AnyReader
 

@@ -435,12 +435,14 @@ def _valve_flows(hp, o, y, pa, pb):
         ``pb`` only, both non-increasing (strictly with leakage or an open edge).
     """
     ps, pt, tr2 = hp[_PS], hp[_PT], hp[_DPTR2]
-    yp = max(y, 0.0)
-    yn = max(-y, 0.0)
-    q_pa = max(_orifice(hp[o + _KPA] * yp, ps - pa, tr2), 0.0)  # P-port check valve
-    q_pb = max(_orifice(hp[o + _KPB] * yn, ps - pb, tr2), 0.0)
-    q_at = _orifice(hp[o + _KAT] * yn, pa - pt, tr2)
-    q_bt = _orifice(hp[o + _KBT] * yp, pb - pt, tr2)
+    # only the two edges of the spool's side are open (the others pass zero: not evaluated)
+    q_pa = q_pb = q_at = q_bt = 0.0
+    if y > 0.0:
+        q_pa = max(_orifice(hp[o + _KPA] * y, ps - pa, tr2), 0.0)  # P-port check valve
+        q_bt = _orifice(hp[o + _KBT] * y, pb - pt, tr2)
+    elif y < 0.0:
+        q_pb = max(_orifice(hp[o + _KPB] * -y, ps - pb, tr2), 0.0)
+        q_at = _orifice(hp[o + _KAT] * -y, pa - pt, tr2)
     g = hp[o + _GLEAK]
     leak_in = g * (2.0 * ps - pa - pb)
     leak_out = g * (pa + pb - 2.0 * pt)

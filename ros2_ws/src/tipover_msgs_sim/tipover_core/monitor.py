@@ -173,8 +173,9 @@ class InputStamps(NamedTuple):
 class CyclePlan:
     """A cycle up to its rollouts (:meth:`Monitor.plan`); :meth:`Monitor.finish` completes it.
 
-    ``stale`` is the reason when the cycle reports STALE (no rollouts then); ``band`` is the
-    hypothesis whose rollout is the third of ``rollouts``, if any.
+    ``stale`` is the reason when the cycle reports STALE (no rollouts then). ``rollouts`` are
+    the nominal hold and stop branches — one rollout for both when every spool is at neutral
+    already — then the hypothesis ``band``, if any.
     """
 
     now: float  # [s]
@@ -486,7 +487,9 @@ class Monitor:
         _, qdd = forward_dynamics_checked(mp, q, qd, tau, phase)
         cur, forces, heights = self._current(mp, q, qd, qdd, phase)
         x0 = mp[MP.x0]
-        rollouts = [Rollout(mp, q, qd, h, phase, u), Rollout(mp, q, qd, h, phase, (0.0, 0.0))]
+        # with every spool at neutral, holding the commands is stopping: one rollout for both
+        stop = Rollout(mp, q, qd, h, phase, (0.0, 0.0))
+        rollouts = [stop] if u == (0.0, 0.0) else [Rollout(mp, q, qd, h, phase, u), stop]
         # one hypothesis every band_every cycles, in turn; the turn follows the cycle's place
         # on the stamp grid, so a replay refreshes the same ones
         k = round(now * self.config.rate)
@@ -507,9 +510,11 @@ class Monitor:
         if plan.stale:
             alert = self.alerts.update(plan.now, PredictionSummary.invalid(plan.stale))
             return self._stale_output(plan, alert.level, alert.reason, alert.changed)
-        pred = combine(results[0], results[1], self.config.horizon)
+        nominal_runs = len(plan.rollouts) - (plan.band is not None)
+        hold, stop = results[0], results[nominal_runs - 1]
+        pred = combine(hold, stop, self.config.horizon)
         if plan.band is not None:
-            self._band[plan.band] = results[2]
+            self._band[plan.band] = results[nominal_runs]
         nominal = {BRANCH_HOLD: pred.hold, BRANCH_STOP: pred.stop}
         both = pessimistic([pred.hold, pred.stop])
         worst = pessimistic([pred.hold, pred.stop, *self._band.values()])

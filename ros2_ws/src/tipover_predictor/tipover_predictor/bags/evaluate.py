@@ -162,8 +162,9 @@ def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int]]:
     Raises:
         BagError: the bag has no decodable ``/tipover/margin``.
     """
-    if MARGIN_TOPIC not in reader.topics or MARGIN_TOPIC in reader.undecodable:
-        why = reader.undecodable.get(MARGIN_TOPIC, "no such topic")
+    topic = reader.topics.get(MARGIN_TOPIC)
+    if topic is None or not topic.count or MARGIN_TOPIC in reader.undecodable:
+        why = reader.undecodable.get(MARGIN_TOPIC, "none in the bag")
         raise BagError(reader.path, f"inputs=recorded needs the live {MARGIN_TOPIC} ({why})")
     out = {}
     for m in reader.messages([MARGIN_TOPIC]):
