@@ -52,40 +52,29 @@ _RIGID_LAND_RATE = 1e-3
 """Pitch rate [rad/s] below which a bouncing rigid base is taken as landed."""
 
 
-NWS_DERIV = 101
-"""Work array length of :func:`deriv`."""
-NWS_STEP = 5 * NY + NWS_DERIV
-"""Work array length of :func:`rk4_step`."""
-
-
 @njit
 def new_workspace():
-    """A work array for :func:`rk4_step` (and :func:`deriv`): one per integrating thread."""
-    return np.zeros(NWS_STEP)
+    """Work arrays for :func:`rk4_step` and :func:`deriv`: one set per integrating thread.
+
+    A tuple of separate arrays, not views of one: numba reference-counts every view it makes,
+    and slicing one scratch array ~20 times per derivative cost a third of its time.
+    """
+    return (np.zeros((5, 5)), np.zeros(5), np.zeros(5), np.zeros(4), np.zeros(5), np.zeros(5),
+            np.zeros(NH), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(5),
+            np.zeros(3), np.zeros(30), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
+            np.zeros(NY))  # fmt: skip
 
 
 @njit
 def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
     """Time derivative ``dy`` of the machine state; fills ``aux``.
 
-    ``ws`` (≥ :data:`NWS_DERIV`,) is scratch space: the evaluation allocates nothing.
+    ``ws`` (:func:`new_workspace`) is scratch space: the evaluation allocates nothing.
     """
     q = y[0:5]
     qd = y[5:10]
-    M = ws[0:25].reshape((5, 5))
-    hv = ws[25:30]
-    tau_s = ws[30:35]
-    edges = ws[35:39]
-    tau = ws[39:44]
-    qdd = ws[44:49]
-    hdot = ws[49:55]
-    arm_q = ws[55:57]
-    arm_qd = ws[57:59]
-    arm_qdd = ws[59:61]
-    u = ws[61:63]
-    rhs = ws[63:68]
-    r = ws[68:71]
-    work = ws[71:101]
+    M, hv, tau_s, edges, tau, qdd, hdot = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
+    arm_q, arm_qd, arm_qdd, u, rhs, r, work = ws[7], ws[8], ws[9], ws[10], ws[11], ws[12], ws[13]
     for i in range(5):
         tau_s[i] = 0.0
         tau[i] = 0.0
@@ -167,22 +156,17 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
 def rk4_step(mp, hp, drive, contact, t, y, phase, dt, sched_t, sched_v, aux, ws):
     """One classical RK4 step in place; ``ws`` from :func:`new_workspace`."""
     n = y.shape[0]
-    k1 = ws[0:n]
-    k2 = ws[n:2 * n]
-    k3 = ws[2 * n:3 * n]
-    k4 = ws[3 * n:4 * n]
-    yt = ws[4 * n:5 * n]
-    wd = ws[5 * n:]
-    deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, k1, aux, wd)
+    k1, k2, k3, k4, yt = ws[14], ws[15], ws[16], ws[17], ws[18]
+    deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, k1, aux, ws)
     for i in range(n):
         yt[i] = y[i] + 0.5 * dt * k1[i]
-    deriv(mp, hp, drive, contact, t + 0.5 * dt, yt, phase, sched_t, sched_v, k2, aux, wd)
+    deriv(mp, hp, drive, contact, t + 0.5 * dt, yt, phase, sched_t, sched_v, k2, aux, ws)
     for i in range(n):
         yt[i] = y[i] + 0.5 * dt * k2[i]
-    deriv(mp, hp, drive, contact, t + 0.5 * dt, yt, phase, sched_t, sched_v, k3, aux, wd)
+    deriv(mp, hp, drive, contact, t + 0.5 * dt, yt, phase, sched_t, sched_v, k3, aux, ws)
     for i in range(n):
         yt[i] = y[i] + dt * k3[i]
-    deriv(mp, hp, drive, contact, t + dt, yt, phase, sched_t, sched_v, k4, aux, wd)
+    deriv(mp, hp, drive, contact, t + dt, yt, phase, sched_t, sched_v, k4, aux, ws)
     for i in range(n):
         y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 

@@ -12,8 +12,8 @@ under constant valve commands and, every ``check_every`` steps, scores the predi
 * the pitch of largest magnitude (signed, q3, nose up positive);
 * the largest height of an edge above the springs' natural length.
 
-The result is a flat array indexed by ``R_*``. Nothing here allocates per step beyond the
-integrator's own work arrays.
+The result is a flat array indexed by ``R_*``. Nothing here allocates per step: the work arrays are made once
+per rollout.
 """
 
 from __future__ import annotations
@@ -49,11 +49,12 @@ _M3, _M4, _M5, _MPAY, _X0 = MP.m3, MP.m4, MP.m5, MP.mpay, MP.x0
 
 
 @njit
-def moment_fractions(mp, q, phase, pos, edges):
-    """Static moment-margin fractions ``(front, rear)`` at ``q`` (see stability.py)."""
-    zero = np.zeros(5)
-    alpha = np.empty(4)
-    acc = np.empty((4, 2))
+def moment_fractions(mp, q, phase, pos, edges, zero, acc, alpha):
+    """Static moment-margin fractions ``(front, rear)`` at ``q`` (see stability.py).
+
+    ``pos`` (4, 2), ``edges`` (2, 2), ``acc`` (4, 2) and ``alpha`` (4,) are work arrays and
+    ``zero`` (5,) zeros, all the caller's, so that scoring a step allocates nothing.
+    """
     body_state(mp, q, zero, zero, phase, pos, acc, alpha)
     edge_points(mp, q, phase, edges)
     xa, xb = edges[0, 0], edges[1, 0]
@@ -92,6 +93,9 @@ def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, ou
     sched_v[1, 0], sched_v[1, 1] = u[0], u[1]
     pos = np.empty((4, 2))
     edges = np.empty((2, 2))
+    zero = np.zeros(5)
+    acc = np.empty((4, 2))
+    alpha = np.empty(4)
     ws = new_workspace()
     x0 = mp[_X0]
     out[R_MIN_MARGIN] = math.inf
@@ -114,7 +118,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, ou
         fell = abs(y[2]) > max_pitch
         if k % check_every != 0 and not fell:
             continue
-        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
+        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges, zero, acc, alpha)
         frac = ff if ff < fr else fr
         if frac < out[R_MIN_MARGIN]:
             out[R_MIN_MARGIN] = frac
