@@ -22,8 +22,7 @@ from tipover_core.integrator import (  # noqa: E402
     DRIVE_VALVES,
     NAUX,
     NY,
-    deriv,
-    new_workspace,
+    deriv_once,
 )
 from tipover_core.model import LogLoaderModel  # noqa: E402
 from tipover_core.planar import dynamics_terms, forward_dynamics_into, suspension  # noqa: E402
@@ -49,7 +48,7 @@ def main() -> None:
     u = np.array([0.3, 0.5])
     hdot = np.empty(6)
     y = np.concatenate([q, qd, hy])
-    dy, aux, ws = np.empty(NY), np.empty(NAUX), new_workspace()
+    dy, aux = np.empty(NY), np.empty(NAUX)
     sched_t, sched_v = np.array([0.0, 1e9]), np.zeros((2, 2))
 
     t0 = time.perf_counter()
@@ -57,7 +56,7 @@ def main() -> None:
     suspension(mp, q, qd, 1, ts, edges)
     forward_dynamics_into(mp, q, qd, tau, 1, M, h, ts, edges, qdd)
     hydraulics_rhs(hp, hy, u, q[3], q[4], qd[3], qd[4], hdot)
-    deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux, ws)
+    deriv_once(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux)
     scen = load_scenario()
     scen.run(dt=1e-3)
     t_first = time.perf_counter() - t0
@@ -67,7 +66,7 @@ def main() -> None:
         ("suspension kernel", per_call_us(lambda: suspension(mp, q, qd, 1, ts, edges))),
         ("hydraulics_rhs kernel", per_call_us(lambda: hydraulics_rhs(hp, hy, u, q[3], q[4], qd[3], qd[4], hdot))),
         ("forward dynamics kernel", per_call_us(lambda: forward_dynamics_into(mp, q, qd, tau, 1, M, h, ts, edges, qdd))),
-        ("full state derivative (mech + hydraulics)", per_call_us(lambda: deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux, ws))),
+        ("full state derivative (mech + hydraulics)", per_call_us(lambda: deriv_once(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux))),
         ("LogLoaderModel.forward_dynamics (API)", per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1))),
         ("forward_dynamics(reference=True) (LE)", per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1, reference=True), n=200)),
     ]  # fmt: skip

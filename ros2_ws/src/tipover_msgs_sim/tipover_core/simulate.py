@@ -37,8 +37,7 @@ from tipover_core.integrator import (
     NAUX,
     NY,
     contact_events,
-    deriv,
-    new_workspace,
+    deriv_once,
     run,
 )
 from tipover_core.model import LogLoaderModel
@@ -243,11 +242,10 @@ def _run_reference(model, drive, t_end, y, phase, cc, contact, record_dt, strict
     l3 = mp[MP.ar] + mp[MP.af]
     aux = np.zeros(NAUX)
     dy = np.empty(NY)
-    ws = new_workspace()
     code = drive.code
 
     def f(t, yy, ph):
-        deriv(mp, hp, code, cc, t, yy, ph, drive.t, drive.v, dy, aux, ws)
+        deriv_once(mp, hp, code, cc, t, yy, ph, drive.t, drive.v, dy, aux)
         return dy.copy()
 
     def make_events(ph):
@@ -261,7 +259,7 @@ def _run_reference(model, drive, t_end, y, phase, cc, contact, record_dt, strict
             return yy[2]
 
         def reaction(t, yy, ph=ph):
-            deriv(mp, hp, code, cc, t, yy, ph, drive.t, drive.v, dy, aux, ws)
+            deriv_once(mp, hp, code, cc, t, yy, ph, drive.t, drive.v, dy, aux)
             return min(aux[AUX_F_REAR], aux[AUX_F_FRONT])
 
         def fallen(t, yy, ph=ph):
@@ -328,6 +326,6 @@ def _run_reference(model, drive, t_end, y, phase, cc, contact, record_dt, strict
             yy[3], _, _ = min_jerk(drive.t, drive.v, t_all[i], 0)
             yy[4], _, _ = min_jerk(drive.t, drive.v, t_all[i], 1)
             y_all[i, 3], y_all[i, 4] = yy[3], yy[4]
-        deriv(mp, hp, code, cc, t_all[i], yy, ph_all[i], drive.t, drive.v, dy, aux, ws)
+        deriv_once(mp, hp, code, cc, t_all[i], yy, ph_all[i], drive.t, drive.v, dy, aux)
         aux_all[i] = aux
     return _result(model, t_all, y_all, ph_all, aux_all, dke_total, contact, max_pitch)

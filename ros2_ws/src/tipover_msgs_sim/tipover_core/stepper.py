@@ -30,8 +30,7 @@ from tipover_core.integrator import (
     DRIVE_VALVES,
     NAUX,
     NY,
-    deriv,
-    new_workspace,
+    deriv_once,
     run,
 )
 from tipover_core.model import LogLoaderModel
@@ -118,7 +117,6 @@ class MachineStepper:
         self._out_aux = np.empty((2, NAUX))
         self._aux = np.zeros(NAUX)
         self._dy = np.empty(NY)
-        self._ws = new_workspace()
         self.fell = False
 
     @property
@@ -161,8 +159,8 @@ class MachineStepper:
     def snapshot(self) -> MachineSnapshot:
         """The current state with its derived quantities."""
         mp, hp = self.model.mp, self.model.hp
-        deriv(mp, hp, DRIVE_VALVES, self._contact, self.t, self.y, self.phase, self._sched_t,
-              self._sched_v, self._dy, self._aux, self._ws)  # fmt: skip
+        deriv_once(mp, hp, DRIVE_VALVES, self._contact, self.t, self.y, self.phase,
+                   self._sched_t, self._sched_v, self._dy, self._aux)  # fmt: skip
         a, y = self._aux, self.y
         q, qd = y[:5].copy(), y[5:10].copy()
         qdd = self._dy[5:10].copy()
