@@ -61,14 +61,23 @@ def main() -> None:
     scen.run(dt=1e-3)
     t_first = time.perf_counter() - t0
 
+    def fd_kernel():
+        forward_dynamics_into(mp, q, qd, tau, 1, M, h, ts, edges, qdd)
+
+    def full_deriv():
+        deriv_once(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux)
+
     rows = [
         ("M, C+G kernel (dynamics_terms)", per_call_us(lambda: dynamics_terms(mp, q, qd, 1, M, h))),
         ("suspension kernel", per_call_us(lambda: suspension(mp, q, qd, 1, ts, edges))),
-        ("hydraulics_rhs kernel", per_call_us(lambda: hydraulics_rhs(hp, hy, u, q[3], q[4], qd[3], qd[4], hdot))),
-        ("forward dynamics kernel", per_call_us(lambda: forward_dynamics_into(mp, q, qd, tau, 1, M, h, ts, edges, qdd))),
-        ("full state derivative (mech + hydraulics)", per_call_us(lambda: deriv_once(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, 1, sched_t, sched_v, dy, aux))),
-        ("LogLoaderModel.forward_dynamics (API)", per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1))),
-        ("forward_dynamics(reference=True) (LE)", per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1, reference=True), n=200)),
+        ("hydraulics_rhs kernel",
+         per_call_us(lambda: hydraulics_rhs(hp, hy, u, q[3], q[4], qd[3], qd[4], hdot))),
+        ("forward dynamics kernel", per_call_us(fd_kernel)),
+        ("full state derivative (mech + hydraulics)", per_call_us(full_deriv)),
+        ("LogLoaderModel.forward_dynamics (API)",
+         per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1))),
+        ("forward_dynamics(reference=True) (LE)",
+         per_call_us(lambda: model.forward_dynamics(q, qd, tau, 1, reference=True), n=200)),
     ]  # fmt: skip
     print(f"import {t_import:.2f} s; first calls (compile or load cache) {t_first:.2f} s\n")
     print(f"{'evaluation':45s} {'µs/call':>10s}")

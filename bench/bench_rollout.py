@@ -46,9 +46,10 @@ def main() -> None:
     batch = min(timeit.repeat(lambda: pred.rollouts(jobs), number=2, repeat=5)) / 2
     print(f"one 3 s rollout (600 RK4 steps)      {one * 1e3:6.2f} ms = {3.0 / one:5.0f}x real time")
     print(f"both branches, one after the other   {serial * 1e3:6.2f} ms")
-    print(f"both branches, one parallel call     {both * 1e3:6.2f} ms  ({serial / both:.2f}x faster)")
-    print(f"64 rollouts in one call              {batch * 1e3:6.2f} ms = {batch / 64 * 1e3:.2f} ms each "
-          f"({one * 64 / batch:.2f}x the serial rate)")  # fmt: skip
+    print(f"both branches, one parallel call     {both * 1e3:6.2f} ms  "
+          f"({serial / both:.2f}x faster)")  # fmt: skip
+    print(f"64 rollouts in one call              {batch * 1e3:6.2f} ms = "
+          f"{batch / 64 * 1e3:.2f} ms each ({one * 64 / batch:.2f}x the serial rate)")  # fmt: skip
 
     res = scen.run()
     monitor = Monitor(model)
@@ -60,7 +61,8 @@ def main() -> None:
     print(f"monitor cycle over the scenario      median {np.median(cycles):.2f} ms, "
           f"p99 {np.percentile(cycles, 99):.2f} ms, max {cycles.max():.2f} ms")  # fmt: skip
     # process time counts every thread: the share of one core the monitor needs at 50 Hz
-    print(f"CPU at 50 Hz                         {cpu / timeline.t.size * 50 * 100:.1f} % of one core")
+    share = cpu / timeline.t.size * 50 * 100
+    print(f"CPU at 50 Hz                         {share:.1f} % of one core")
     print(f"cycle by cycle, offline              {res.t[-1] / wall:.1f}x real time "
           f"({timeline.t.size} cycles, {wall:.2f} s wall, {cpu:.2f} s CPU)")  # fmt: skip
 

@@ -46,7 +46,7 @@ def test_batched_rollouts_equal_the_serial_kernel_bit_for_bit(run):
 def test_neutral_spools_one_rollout_gives_what_two_give(run):
     """At neutral spools the monitor rolls out once for both branches; the prediction is the
     one of two separate rollouts."""
-    scen, model, res = run
+    model = run[1]
     mon = Monitor(model)
     q = model.static_equilibrium(0.9, -2.2)
     tau = model.gravity(q, 1)[3:]
@@ -68,7 +68,7 @@ def test_neutral_spools_one_rollout_gives_what_two_give(run):
 
 
 def test_moving_spools_roll_out_both_branches(run):
-    scen, model, res = run
+    _, model, res = run
     pred = Predictor(model.hp)
     i = int(np.searchsorted(res.t, 8.0))
     h = estimate_hydraulics(model.mp, model.hp, res.q[i], 1, None, (-0.4, 1.0), 1e6)

@@ -12,17 +12,16 @@ under constant valve commands and, every ``check_every`` steps, scores the predi
 * the pitch of largest magnitude (signed, q3, nose up positive);
 * the largest height of an edge above the springs' natural length.
 
-The result is a flat array indexed by ``R_*``. Nothing here allocates per step: the work arrays are made once
-per rollout.
+The result is a flat array indexed by ``R_*``. Nothing here allocates per step: the work
+arrays are made once per rollout.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
 import numba
+import numpy as np
 
 from tipover_core._jit import njit, njit_parallel
 from tipover_core.integrator import (
