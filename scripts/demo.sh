@@ -14,6 +14,10 @@ echo
 echo "== the recorded bag, evaluated offline"
 tipover evaluate "$out/bag" --output "$out/bag_evaluated" --no-progress
 echo
+echo "== the live predictor reproduced offline from the inputs it had (exact comparison)"
+tipover evaluate "$out/bag" --inputs recorded --no-output --no-progress --compare \
+  | sed -n '/^compared/,$p'
+echo
 echo "== the same scenario offline (no DDS), with the rigid-contact model beside it"
 tipover simulate "$scenario" --plot "$out/$scenario.png" --csv "$out/$scenario.csv"
 echo

@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_4282efd35a1dce0b48c8248a527fcc21b2ef34bfb68979d392429aeda36d5e22
+      type_description_hash: RIHS01_ee5dc750ad03b7844c1bcde231edc1f39362dcc860ea0f19a75fa39cf4337170
     message_count: 1251
   - topic_metadata:
       name: /tipover/alert

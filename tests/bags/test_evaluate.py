@@ -131,6 +131,26 @@ def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, 
         evaluate_bag(tmp_path / "no_margins", inputs="recorded")
 
 
+def test_recorded_inputs_skip_what_the_node_never_had_and_report_what_the_bag_lacks(
+    short_bag, tmp_path, caplog
+):
+    """The payload estimate remembers every joint state since the node's first: a bag that
+    starts later than that is reported."""
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    t0 = None
+
+    def late_start(topic, log_ns, data):
+        nonlocal t0
+        t0 = t0 or log_ns
+        return None if topic == "/joint_states" and log_ns - t0 < 0.5e9 else (log_ns, data)
+
+    _rewrite(short_bag, tmp_path / "late_start", late_start)
+    ev = evaluate_bag(tmp_path / "late_start", inputs="recorded")
+    assert "joint states 0.500 s before the bag's first" in caplog.text
+    assert ev.cycles
+
+
 def test_outputs_bag_csv_and_alerts(short_bag, tmp_path):
     from rosbags.highlevel import AnyReader
 

@@ -54,6 +54,7 @@ class Run:
     answered: list
     offline: dict
     replayed: dict
+    joints_missing: float | None
     logs: str
 
 
@@ -117,7 +118,7 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     assert len(answered) > 0.5 * RUN_S * 50, f"too few live cycles: {len(answered)}"
     print(f"live cycles compared: {len(answered)}; recorded-input cycles the bag lacked: "
           f"{len(ev.incomplete)}")
-    return Run(answered, offline, replayed, processes.logs())
+    return Run(answered, offline, replayed, ev.joints_missing, processes.logs())
 
 
 def test_offline_cycles_and_present_measures_equal_live(run):
@@ -159,9 +160,16 @@ def test_offline_alert_levels_equal_live(run):
 
 
 def test_offline_with_recorded_inputs_equals_live_bit_for_bit(run):
-    """Given the inputs the node had at each cycle, the offline run is the node, exactly."""
-    fields = [f for f in run.answered[0].__dataclass_fields__
-              if f not in ("cycle_time", "__msgtype__")]  # fmt: skip
+    """Given the inputs the node had at each cycle, the offline run is the node, exactly.
+
+    The recorder can match the simulator later than the node does; the bag then starts after
+    the node's first joint state (reported as ``joints_missing``), which only the payload
+    estimate would remember — it is given here — and ``input_first_joint_stamp`` differs.
+    """
+    ignored = ["cycle_time", "__msgtype__"]
+    if run.joints_missing is not None:
+        ignored.append("input_first_joint_stamp")
+    fields = [f for f in run.answered[0].__dataclass_fields__ if f not in ignored]
     differ = []
     for m in run.answered:
         o = run.replayed.get(_ns(m))

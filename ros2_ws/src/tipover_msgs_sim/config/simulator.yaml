@@ -26,3 +26,5 @@ tipover_scenario_player:
     scenario: pick_and_place  # bundled scenario name or path of a scenario YAML
     rate_hz: 50.0             # [Hz] command rate
     loop: false               # restart the script when it ends (else exit)
+    min_subscribers: 1        # subscribers per valve topic before the script starts (2: a recorder too)
+    wait_s: 10.0              # [s] then start with one

@@ -52,9 +52,11 @@ float64 payload_mass                 # [kg] payload mass used in the prediction
 float64 payload_mass_std             # [kg] standard deviation of the payload estimate, 0 if the payload is given
 float64 cycle_time                   # [s] wall-clock compute time of this prediction cycle
 
-# The newest inputs the node had received when it ran this cycle, valid or not (zero: none yet).
-# `tipover evaluate --inputs recorded` hands the monitor exactly these before each cycle, so an
-# offline run reproduces the node's outputs bit for bit.
+# The inputs the node had when it ran this cycle (zero: none yet): the newest pitch sample and
+# valve commands received, valid or not, and its first joint state (the payload estimate
+# remembers every one since). `tipover evaluate --inputs recorded` hands the monitor exactly
+# these, so an offline run reproduces the node's outputs bit for bit.
 builtin_interfaces/Time input_pitch_stamp        # newest base-pitch sample (/base/imu or /base/state)
 builtin_interfaces/Time input_boom_valve_stamp   # newest /valves/boom command
 builtin_interfaces/Time input_stick_valve_stamp  # newest /valves/stick command
+builtin_interfaces/Time input_first_joint_stamp  # first /joint_states the node took

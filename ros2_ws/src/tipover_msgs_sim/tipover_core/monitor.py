@@ -161,12 +161,14 @@ class MonitorConfig:
 
 class InputStamps(NamedTuple):
     """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet), valid or
-    not: base pitch, boom valve command, stick valve command.
+    not: base pitch, boom valve command, stick valve command; and the stamp of the first joint
+    state it took (the payload estimate remembers every one since).
     """
 
     pitch: float = -math.inf
     boom: float = -math.inf
     stick: float = -math.inf
+    first_joint: float = -math.inf
 
 
 @dataclass(frozen=True)
@@ -255,6 +257,7 @@ class Monitor:
             maxlen=64
         )
         self._newest = [-math.inf, -math.inf, -math.inf]  # see InputStamps
+        self._first_joint = -math.inf
         self._fault: tuple[float, str] | None = None
         self._next_cycle = -math.inf
         self._band: dict[tuple[str, int], BranchResult] = {}
@@ -317,6 +320,8 @@ class Monitor:
         if self._joint is not None and stamp <= self._joint[0]:
             self._reject(stamp, "joint state stamp",
                          f"later than the previous {self._joint[0]:.6f} s", stamp)  # fmt: skip
+        if self._joint is None:
+            self._first_joint = stamp
         self._joint = (stamp, q, qd, eff)
         if eff is not None:
             self._efforts.append(self._joint)  # type: ignore[arg-type]
@@ -368,7 +373,7 @@ class Monitor:
     @property
     def input_stamps(self) -> InputStamps:
         """Newest stamps of the pitch and valve inputs received so far."""
-        return InputStamps(*self._newest)
+        return InputStamps(*self._newest, self._first_joint)
 
     @property
     def last_joint_stamp(self) -> float:

@@ -226,6 +226,7 @@ def stability_margin(out: MonitorOutput, t: float) -> StabilityMargin:
         input_pitch_stamp=_input_stamp(out.inputs.pitch),
         input_boom_valve_stamp=_input_stamp(out.inputs.boom),
         input_stick_valve_stamp=_input_stamp(out.inputs.stick),
+        input_first_joint_stamp=_input_stamp(out.inputs.first_joint),
     )
     m = out.margins
     for field, attr in _CURRENT_MEASURES.items():

@@ -2,8 +2,9 @@
 
 Publishes the scenario's valve commands (``tipover_core.scenarios``) at ``rate_hz`` on
 ``/valves/boom`` and ``/valves/stick`` (ValveCommand). The script's time starts at the first
-tick at which both topics have a subscriber, and runs on the node's clock (simulated time with
-``use_sim_time``). At the end it sends neutral and exits, unless ``loop`` restarts the script.
+tick at which both topics have ``min_subscribers`` subscribers (2 when a recorder must see every
+command the predictor sees; after ``wait_s`` one is enough), and runs on the node's clock
+(simulated time with ``use_sim_time``). At the end it sends neutral and exits, unless ``loop`` restarts the script.
 
 Run: ``python -m tipover_sim.scenario_player --ros-args -p scenario:=pick_and_place``.
 """
@@ -34,6 +35,10 @@ class ScenarioPlayer(Node):
         self._scenario = load_scenario(name)
         self._loop = declare(self, "loop", False, "restart the script when it ends")
         rate_hz = declare(self, "rate_hz", 50.0, "command rate [Hz]")
+        self._min_subscribers = declare(self, "min_subscribers", 1,
+                                        "subscribers per topic to wait for before the script")  # fmt: skip
+        self._wait_s = declare(self, "wait_s", 10.0, "then start with one subscriber [s]")
+        self._waiting_since: float | None = None
         self._pubs = [
             self.create_publisher(ValveCommand, f"/valves/{f}", qos.VALVE) for f in FUNCTION_NAMES
         ]
@@ -44,8 +49,17 @@ class ScenarioPlayer(Node):
     def _on_timer(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
         if self._start is None:
-            if any(pub.get_subscription_count() == 0 for pub in self._pubs):
+            have = min(pub.get_subscription_count() for pub in self._pubs)
+            if have == 0:
                 return
+            self._waiting_since = self._waiting_since or now
+            if have < self._min_subscribers:
+                if now - self._waiting_since < self._wait_s:
+                    return
+                self.get_logger().warning(
+                    f"{have} of {self._min_subscribers} subscribers after {self._wait_s} s: "
+                    "starting anyway"
+                )
             self._start = now
             self.get_logger().info(f"playing {self._scenario.name} ({self._scenario.duration} s)")
         t = now - self._start

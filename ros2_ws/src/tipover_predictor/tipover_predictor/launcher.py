@@ -175,8 +175,11 @@ def run(args: argparse.Namespace) -> int:
     simulator = {"scenario": args.scenario, "contact": args.contact, **machine}
     if sim_time:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
+    # with a recorder, the script waits until it too hears the valves: the bag then holds every
+    # command the predictor used (``tipover evaluate --inputs recorded`` replays them)
+    player = {"scenario": args.scenario, "loop": args.loop, **clock}
     player_argv = _node_argv(
-        "tipover_sim.scenario_player", {"scenario": args.scenario, "loop": args.loop, **clock}
+        "tipover_sim.scenario_player", {**player, "min_subscribers": 2 if args.record else 1}
     )
     children = {}
     if args.record:

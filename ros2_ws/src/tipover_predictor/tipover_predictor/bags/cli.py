@@ -85,6 +85,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         inputs=args.inputs,
     )
     print(format_summary(ev.summary))
+    if args.compare:
+        from tipover_predictor.bags.compare import compare_with_recorded, format_comparison
+
+        print(format_comparison(compare_with_recorded(args.bag, ev.cycles), ev.summary.t0))
     if output:
         print(f"margins and alerts: {output}" + (f", {csv_path}" if csv_path else ""))
     return 0
@@ -168,6 +172,11 @@ def add_bag_commands(subparsers: argparse._SubParsersAction) -> None:
         default="stamps",
         help="inputs of each cycle: all logged before its joint state (stamps, default), or "
         "exactly those the live node had (recorded: from the bag's /tipover/margin)",
+    )
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help="compare the margins with those recorded in the bag (exact, field by field)",
     )
     p.add_argument(
         "--progress",

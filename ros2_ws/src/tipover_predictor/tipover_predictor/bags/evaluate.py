@@ -152,11 +152,12 @@ _STAMP_SLACK_NS = 1_000
 """A recorded input stamp went through float seconds (sub-microsecond rounding at epoch times);
 messages are far more than this apart."""
 
-RecordedInputs = Mapping[int, tuple[int, int, int]]
-"""Cycle stamp [ns] -> newest pitch, boom and stick valve stamps the live node had [ns]."""
+RecordedInputs = Mapping[int, tuple[int, int, int, int]]
+"""Cycle stamp [ns] -> the newest pitch, boom and stick valve stamps the live node had, and
+its first joint state's [ns] (0: none)."""
 
 
-def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int]]:
+def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int, int]]:
     """The inputs the live node had at each of its cycles, from the bag's ``/tipover/margin``.
 
     Raises:
@@ -169,11 +170,19 @@ def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int]]:
     out = {}
     for m in reader.messages([MARGIN_TOPIC]):
         msg = reader.decode(m)
-        out[convert.stamp_to_ns(msg.header.stamp)] = (
-            convert.stamp_to_ns(msg.input_pitch_stamp),
-            convert.stamp_to_ns(msg.input_boom_valve_stamp),
-            convert.stamp_to_ns(msg.input_stick_valve_stamp),
-        )
+        try:
+            out[convert.stamp_to_ns(msg.header.stamp)] = (
+                convert.stamp_to_ns(msg.input_pitch_stamp),
+                convert.stamp_to_ns(msg.input_boom_valve_stamp),
+                convert.stamp_to_ns(msg.input_stick_valve_stamp),
+                convert.stamp_to_ns(msg.input_first_joint_stamp),
+            )
+        except AttributeError as err:
+            raise BagError(
+                reader.path,
+                f"inputs=recorded: its {MARGIN_TOPIC} comes from an older predictor, without "
+                f"the input stamps ({err.name})",
+            ) from None
     return out
 
 
@@ -223,6 +232,11 @@ class OfflinePredictor:
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
         self.incomplete: list[float] = []
         """Stamps [s] of the cycles whose recorded inputs the bag does not hold in full."""
+        firsts = [v[3] for v in (recorded or {}).values() if v[3] > 0]
+        self._first_joint_ns = min(firsts, default=0)  # the node's first joint state
+        self.joints_missing: float | None = None
+        """When the bag starts after the node's first joint state: by how much [s]."""
+        self._joints_fed = 0
 
     @property
     def topics(self) -> tuple[str, ...]:
@@ -273,7 +287,7 @@ class OfflinePredictor:
         bag, e.g. by a recorder that discovered a publisher later than the node).
         """
         have = (round(t * 1e9) if math.isfinite(t) else 0 for t in self.monitor.input_stamps)
-        return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits, strict=True))
+        return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits[:3], strict=False))
 
     def _take(self, topic: str, msg: Any) -> None:
         m = self.monitor
@@ -296,6 +310,8 @@ class OfflinePredictor:
         if topic != JOINT_TOPIC:
             self._take(topic, msg)
             return self._timer(log_ns)
+        if self._first_joint_ns and not self._node_had(msg):
+            return []
         try:
             fields = convert.joint_state_fields(msg)
             self._clock = max(self._clock, fields[0])
@@ -312,6 +328,18 @@ class OfflinePredictor:
             if limits is not None and not self._complete(limits):
                 self.incomplete.append(fields[0])
         return self._cycle(log_ns, fields[0], fields[0])
+
+    def _node_had(self, msg: Any) -> bool:
+        """With recorded inputs: whether to take this joint state (the node had it), i.e. not
+        one from before the node's first; notes a bag that starts after the node's first.
+        """
+        stamp = convert.stamp_to_ns(msg.header.stamp)
+        if stamp < self._first_joint_ns - _STAMP_SLACK_NS:
+            return False
+        if not self._joints_fed and stamp > self._first_joint_ns + _STAMP_SLACK_NS:
+            self.joints_missing = (stamp - self._first_joint_ns) * 1e-9
+        self._joints_fed += 1
+        return True
 
     def _timer(self, log_ns: int) -> list[Cycle]:
         """The node's timer: STALE cycles while the joint states have stopped."""
@@ -369,6 +397,8 @@ class Evaluation:
     skipped: Mapping[str, int]
     incomplete: list[float] = field(default_factory=list)
     """``inputs="recorded"``: stamps [s] of the cycles whose inputs the bag lacks in part."""
+    joints_missing: float | None = None
+    """``inputs="recorded"``: how long [s] before the bag's first joint state the node's was."""
 
 
 def _csv_value(v: Any) -> str:
@@ -468,6 +498,11 @@ def evaluate_bag(
                         cycles.extend(predictor.feed(m.topic, m.log_ns, msg))
             cycles.extend(predictor.flush())
     skipped = predictor.skipped + undecoded
+    if predictor.joints_missing is not None:
+        log.warning(
+            "%s: the node's payload estimate started from joint states %.3f s before the bag's "
+            "first: every cycle can differ from the node's", bag, predictor.joints_missing,
+        )  # fmt: skip
     if predictor.incomplete:
         log.warning(
             "%s: %d cycle(s) between %.3f s and %.3f s had inputs the bag does not hold (a "
@@ -489,7 +524,8 @@ def evaluate_bag(
         _write_bag(Path(output), cycles, settings)
     if csv_path is not None:
         _write_csv(Path(csv_path), cycles, summary.t0)
-    return Evaluation(summary, cycles, dict(skipped), predictor.incomplete)
+    return Evaluation(summary, cycles, dict(skipped), predictor.incomplete,
+                      predictor.joints_missing)  # fmt: skip
 
 
 def _write_bag(path: Path, cycles: list[Cycle], settings: Settings) -> None:
