@@ -4,7 +4,8 @@ Publishes the scenario's valve commands (``tipover_core.scenarios``) at ``rate_h
 ``/valves/boom`` and ``/valves/stick`` (ValveCommand). The script's time starts at the first
 tick at which both topics have ``min_subscribers`` subscribers (2 when a recorder must see every
 command the predictor sees; after ``wait_s`` one is enough), and runs on the node's clock
-(simulated time with ``use_sim_time``). At the end it sends neutral and exits, unless ``loop`` restarts the script.
+(simulated time with ``use_sim_time``). At the end it sends neutral and exits, unless ``loop``
+restarts the script.
 
 Run: ``python -m tipover_sim.scenario_player --ros-args -p scenario:=pick_and_place``.
 """
@@ -35,8 +36,9 @@ class ScenarioPlayer(Node):
         self._scenario = load_scenario(name)
         self._loop = declare(self, "loop", False, "restart the script when it ends")
         rate_hz = declare(self, "rate_hz", 50.0, "command rate [Hz]")
-        self._min_subscribers = declare(self, "min_subscribers", 1,
-                                        "subscribers per topic to wait for before the script")  # fmt: skip
+        self._min_subscribers = declare(
+            self, "min_subscribers", 1, "subscribers per topic to wait for before the script"
+        )
         self._wait_s = declare(self, "wait_s", 10.0, "then start with one subscriber [s]")
         self._waiting_since: float | None = None
         self._pubs = [

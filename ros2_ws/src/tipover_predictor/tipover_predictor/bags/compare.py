@@ -77,8 +77,10 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
             if off is None:
                 continue
             matched += 1
-            bad = tuple(f for f in rec.__dataclass_fields__
-                        if f not in _IGNORED and not _equal(getattr(rec, f), getattr(off, f)))  # fmt: skip
+            bad = tuple(
+                f for f in rec.__dataclass_fields__
+                if f not in _IGNORED and not _equal(getattr(rec, f), getattr(off, f))
+            )  # fmt: skip
             if not bad:
                 identical += 1
                 continue
@@ -100,8 +102,8 @@ def format_comparison(c: Comparison, t0: float) -> str:
     ]
     if c.first is not None:
         t, fields = c.first
-        most = ", ".join(f"{name} {n}" for name, n in sorted(c.fields.items(),
-                                                             key=lambda kv: -kv[1])[:5])  # fmt: skip
+        ranked = sorted(c.fields.items(), key=lambda kv: -kv[1])[:5]
+        most = ", ".join(f"{name} {n}" for name, n in ranked)
         lines.append(f"first difference at {t - t0:.2f} s ({', '.join(fields[:4])}); "
                      f"cycles differing per field: {most}")  # fmt: skip
     return "\n".join(lines)
