@@ -252,3 +252,19 @@ def test_summary_figures():
     )
     safe = summarize(stamps, np.zeros(500, dtype=int), GroundTruth())
     assert math.isnan(safe.liftoff) and math.isinf(safe.first["WARNING"])
+
+
+def test_compare_finds_every_cycle_identical_and_then_the_moved_ones(short_bag):
+    import dataclasses
+
+    from tipover_core.monitor import MonitorConfig
+    from tipover_predictor.bags.compare import compare_with_recorded, format_comparison
+    from tipover_predictor.bags.evaluate import Settings, evaluate_bag
+
+    same = compare_with_recorded(short_bag, evaluate_bag(short_bag).cycles)
+    assert same.recorded == same.matched == same.identical > 100 and same.first is None
+    heavier = Settings(monitor=dataclasses.replace(MonitorConfig(), payload=6000.0))
+    moved = compare_with_recorded(short_bag, evaluate_bag(short_bag, settings=heavier).cycles)
+    assert moved.matched == same.matched and moved.identical < moved.matched
+    assert moved.fields["payload_mass"] == moved.matched - moved.identical
+    assert "first difference at" in format_comparison(moved, 0.0)
