@@ -36,10 +36,11 @@ neutral (the machine's own deadman does the same); without any valve input the s
 openings are inferred from the joint speeds.
 
 What a live node's cycle sees still depends on which base-pitch samples and valve commands had
-arrived when its joint state came. Each output therefore names the newest stamp it had received
-of each (``MonitorOutput.inputs``; the joint states' efforts enter the payload estimate at the
-cycle, not on arrival, so these stamps are the whole of it): an offline run that hands over
-exactly those messages before each cycle reproduces the node's outputs bit for bit.
+arrived when its joint state came, and on the first joint state it took (the payload estimate
+remembers every one since). Each output therefore names those stamps (``MonitorOutput.inputs``;
+the joint states' efforts enter the payload estimate at the cycle, not on arrival, so the
+stamps are the whole of it): an offline run that hands over exactly those messages before each
+cycle reproduces the node's outputs bit for bit.
 """
 
 from __future__ import annotations
