@@ -162,7 +162,9 @@ def test_record_command_with_a_topic_list_and_split(tmp_path, processes, publish
         "/valves/boom", "--split-duration", "0.2",
     )  # fmt: skip
     publishers.wait_matched(["/joint_states", "/valves/boom"])
-    sent = publishers.publish(0, N, ["/joint_states", "/valves/boom", "/base/imu"], period=0.01)
+    # 1.2 s of messages: the recorder logs reception times, and a recorder stalled by a loaded
+    # machine can still take a burst within one 0.2 s file
+    sent = publishers.publish(0, N, ["/joint_states", "/valves/boom", "/base/imu"], period=0.02)
     time.sleep(0.5)
     rec.send_signal(signal.SIGINT)
     assert rec.wait(timeout=15) == 0, processes.logs()
