@@ -284,9 +284,14 @@ class Monitor:
         self._fault = (stamp if math.isfinite(stamp) else -math.inf, str(err))
         raise err
 
-    def on_joint_state(self, stamp: float, names: Sequence[str],  # fmt: skip
-                       position: Sequence[float], velocity: Sequence[float],
-                       effort: Sequence[float] = ()) -> None:  # fmt: skip
+    def on_joint_state(
+        self,
+        stamp: float,
+        names: Sequence[str],
+        position: Sequence[float],
+        velocity: Sequence[float],
+        effort: Sequence[float] = (),
+    ) -> None:
         """Take a joint state (boom and stick among ``names``; rad, rad/s, N·m).
 
         Raises:
