@@ -1,26 +1,13 @@
-"""Helpers of the bag tests: message samples, field comparison, node processes.
-
-Node processes (recorder, simulator, predictor, ...) run ``python -m <module>`` on this test
-run's DDS domain with the source tree first on PYTHONPATH; their output goes to
-``<log_dir>/<name>.log``; :meth:`Processes.stop_all` sends SIGINT, then SIGKILL.
+"""Helpers of the bag tests: message samples and field comparison (node processes: see
+``tests/node_processes.py``).
 """
 
 from __future__ import annotations
 
 import math
-import os
-import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-REPO = Path(__file__).resolve().parents[2]
-SOURCES = [REPO / "ros2_ws/src/tipover_msgs_sim", REPO / "ros2_ws/src/tipover_predictor"]
-STOP_GRACE_S = 5.0
 
 
 def assert_fields_equal(expected: Any, actual: Any, where: str = "msg") -> None:
@@ -148,48 +135,3 @@ def sample_messages(i: int) -> dict[str, Any]:
         "/valves/boom": boom,
         "/valves/stick": stick,
     }
-
-
-class Processes:
-    """Starts node processes; stops the ones still alive when the test ends."""
-
-    def __init__(self, log_dir: Path) -> None:
-        self.log_dir = log_dir
-        self.procs: dict[str, subprocess.Popen] = {}
-        self.env = dict(os.environ)
-        self.env["PYTHONPATH"] = os.pathsep.join(
-            [*map(str, SOURCES), self.env.get("PYTHONPATH", "")]
-        )
-
-    def start(self, name: str, module: str, *args: str, **params: Any) -> subprocess.Popen:
-        """``python -m module args... [--ros-args -p k:=v ...]`` as process ``name``."""
-        argv = [sys.executable, "-m", module, *args]
-        if params:
-            argv.append("--ros-args")
-            for k, v in params.items():
-                argv += ["-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}"]
-        with (self.log_dir / f"{name}.log").open("w") as log:
-            proc = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT)
-        self.procs[name] = proc
-        return proc
-
-    def log(self, name: str) -> str:
-        """Output of process ``name`` so far."""
-        return (self.log_dir / f"{name}.log").read_text()
-
-    def logs(self) -> str:
-        """Every process's output (tail), for assertion messages."""
-        return "\n".join(f"--- {n}:\n{self.log(n)[-3000:]}" for n in self.procs)
-
-    def stop_all(self) -> None:
-        """SIGINT every live process, then SIGKILL those left after the grace period."""
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_GRACE_S
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()

@@ -6,7 +6,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from bag_helpers import Processes
+from node_processes import Processes
 
 
 @pytest.fixture

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from bag_helpers import SOURCES
+from node_processes import SOURCES
 
 pytestmark = pytest.mark.ros
 

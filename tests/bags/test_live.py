@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass
 
 import pytest
-from bag_helpers import Processes
+from node_processes import Processes
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

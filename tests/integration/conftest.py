@@ -1,88 +1,23 @@
-"""Fixtures of the DDS integration tests: nodes in subprocesses and a probe node in the test.
-
-Every node runs as its own process (``python -m <module> --ros-args -p name:=value ...``) on
-this test run's domain (see ``tests/conftest.py``), importing the source tree first on its
-PYTHONPATH so that it runs the code under test; its output goes to ``<tmp_path>/<name>.log``.
-Processes still alive at the end of a test get SIGINT, then SIGKILL after a grace period.
+"""Fixtures of the DDS integration tests: nodes in subprocesses (``tests/node_processes.py``;
+processes still alive at the end of a test get SIGINT, then SIGKILL after a grace period) and
+a probe node in the test.
 """
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
-SOURCES = [REPO / "ros2_ws/src/tipover_msgs_sim", REPO / "ros2_ws/src/tipover_predictor"]
-STOP_GRACE_S = 5.0
-
-
-def ros_args(params: dict[str, Any]) -> list[str]:
-    """``--ros-args -p name:=value ...`` for ``params`` (bools lower-case, floats with a dot)."""
-    args = ["--ros-args"]
-    for name, value in params.items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        args += ["-p", f"{name}:={text}"]
-    return args
-
-
-class Launcher:
-    """Starts node processes and remembers them, to stop them and show their logs."""
-
-    def __init__(self, log_dir: Path) -> None:
-        self.log_dir = log_dir
-        self.processes: dict[str, subprocess.Popen] = {}
-        self.env = dict(os.environ)
-        self.env["PYTHONPATH"] = os.pathsep.join(
-            [*map(str, SOURCES), self.env.get("PYTHONPATH", "")]
-        )
-
-    def __call__(self, name: str, module: str, **params: Any) -> subprocess.Popen:
-        """Start ``python -m module`` with ROS parameters ``params`` as process ``name``."""
-        log = (self.log_dir / f"{name}.log").open("w")
-        proc = subprocess.Popen(
-            [sys.executable, "-m", module, *ros_args(params)],
-            env=self.env,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-        )
-        log.close()
-        self.processes[name] = proc
-        return proc
-
-    def log(self, name: str) -> str:
-        """Output of process ``name`` so far."""
-        return (self.log_dir / f"{name}.log").read_text()
-
-    def logs(self) -> str:
-        """All outputs, for assertion messages."""
-        return "\n".join(f"--- {n}:\n{self.log(n)[-3000:]}" for n in self.processes)
-
-    def stop_all(self) -> None:
-        """SIGINT every live process, SIGKILL what is left after the grace period."""
-        for proc in self.processes.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_GRACE_S
-        for proc in self.processes.values():
-            try:
-                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+from node_processes import Processes
 
 
 @pytest.fixture
-def launch(tmp_path: Path) -> Iterator[Launcher]:
-    """Start nodes as processes; all are stopped after the test."""
-    launcher = Launcher(tmp_path)
+def launch(tmp_path: Path) -> Iterator[Processes]:
+    """Start nodes as processes (``launch.start``); all are stopped after the test."""
+    launcher = Processes(tmp_path)
     try:
         yield launcher
     finally:

@@ -59,8 +59,8 @@ def _start_loop(launch, probe, scenario: str, **sim_params):
         "alert": probe.record(TipoverAlert, "/tipover/alert", _alert_qos()),
         "base": probe.record(BaseState, "/base/state", qos.STATE),
     }
-    launch("simulator", "tipover_sim.simulator_node", scenario=scenario, **sim_params)
-    launch("predictor", "tipover_predictor.predictor_node")
+    launch.start("simulator", "tipover_sim.simulator_node", scenario=scenario, **sim_params)
+    launch.start("predictor", "tipover_predictor.predictor_node")
     ready = probe.spin_until(
         lambda: any(m.level != AlertLevel.STALE for _, m in rec["margin"]), READY_TIMEOUT_S
     )
@@ -71,13 +71,13 @@ def _start_loop(launch, probe, scenario: str, **sim_params):
 def _play(launch, probe, scenario: str):
     """Run the whole scenario through simulator, predictor and player; return recordings."""
     rec = _start_loop(launch, probe, scenario)
-    player = launch("player", "tipover_sim.scenario_player", scenario=scenario)
+    player = launch.start("player", "tipover_sim.scenario_player", scenario=scenario)
     duration = load_scenario(scenario).duration
     assert probe.spin_until(lambda: player.poll() is not None, duration + 30.0), launch.logs()
     assert player.returncode == 0, launch.logs()
     probe.spin_for(0.3)
     for name in ("simulator", "predictor"):
-        assert launch.processes[name].poll() is None, f"{name} died\n{launch.logs()}"
+        assert launch.procs[name].poll() is None, f"{name} died\n{launch.logs()}"
     valid = _valid(rec["margin"])
     stamps = np.array([_stamp(m) for m in valid])
     rate = (len(valid) - 1) / (stamps[-1] - stamps[0])
@@ -145,7 +145,7 @@ def test_killing_the_simulator_gives_stale_within_the_limit(launch, probe):
         lambda: bool(rec["alert"]) and rec["alert"][-1][1].level != AlertLevel.STALE, 5.0
     )
     n_before = len(rec["alert"])
-    launch.processes["simulator"].kill()
+    launch.procs["simulator"].kill()
     t_kill, t_kill_wall = time.monotonic(), probe.now()
     assert probe.spin_until(
         lambda: any(a.level == AlertLevel.STALE for _, a in rec["alert"][n_before:]), 5.0
@@ -161,7 +161,7 @@ def test_killing_the_simulator_gives_stale_within_the_limit(launch, probe):
     assert 0.0 < latency <= STALE_S + 2.0 / RATE_HZ + 0.1
     assert "old" in alert.reason
     assert math.isnan(alert.time_to_tipover)
-    assert launch.processes["predictor"].poll() is None
+    assert launch.procs["predictor"].poll() is None
 
 
 def test_bad_valve_commands_are_rejected_and_the_deadman_returns_to_neutral(launch, probe):
@@ -170,7 +170,7 @@ def test_bad_valve_commands_are_rejected_and_the_deadman_returns_to_neutral(laun
 
     hydraulics = probe.record(HydraulicState, "/hydraulics/state", qos.STATE)
     pub = probe.node.create_publisher(ValveCommand, "/valves/boom", qos.VALVE)
-    sim = launch("simulator", "tipover_sim.simulator_node", deadman_s=DEADMAN_S)
+    sim = launch.start("simulator", "tipover_sim.simulator_node", deadman_s=DEADMAN_S)
     assert probe.spin_until(lambda: pub.get_subscription_count() > 0 and hydraulics, 30.0)
 
     def boom_spools(t_from: float, t_to: float = math.inf) -> list[float]:
@@ -225,8 +225,8 @@ def test_simulated_clock_runs_faster_than_real_time(launch, probe):
     margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
     alerts = probe.record(TipoverAlert, "/tipover/alert", _alert_qos())
     sim_params = {"scenario": "pick_and_place", "publish_clock": True, "time_scale": 2.0}
-    launch("simulator", "tipover_sim.simulator_node", **sim_params)
-    launch("predictor", "tipover_predictor.predictor_node", use_sim_time=True)
+    launch.start("simulator", "tipover_sim.simulator_node", **sim_params)
+    launch.start("predictor", "tipover_predictor.predictor_node", use_sim_time=True)
     assert probe.spin_until(
         lambda: any(m.level != AlertLevel.STALE for _, m in margins), READY_TIMEOUT_S
     ), launch.logs()
