@@ -166,6 +166,8 @@ def test_offline_with_recorded_inputs_equals_live_bit_for_bit(run):
     the node's first joint state (reported as ``joints_missing``), which only the payload
     estimate would remember — it is given here — and ``input_first_joint_stamp`` differs.
     """
+    from tipover_predictor.bags.compare import fields_equal
+
     ignored = ["cycle_time", "__msgtype__"]
     if run.joints_missing is not None:
         ignored.append("input_first_joint_stamp")
@@ -173,17 +175,8 @@ def test_offline_with_recorded_inputs_equals_live_bit_for_bit(run):
     differ = []
     for m in run.answered:
         o = run.replayed.get(_ns(m))
-        bad = [f for f in fields if o is None or not _same(getattr(o, f), getattr(m, f))]
+        bad = [f for f in fields if o is None or not fields_equal(getattr(m, f), getattr(o, f))]
         if bad:
             differ.append((_ns(m), bad))
     assert not differ, f"{len(differ)} of {len(run.answered)} cycles differ; first: {differ[:3]}"
 
-
-def _same(a, b) -> bool:
-    """``a`` (rclpy) equals ``b`` (rosbags) bit for bit (NaN equal to NaN), field by field."""
-    if hasattr(b, "__dataclass_fields__"):
-        return all(_same(getattr(a, f), getattr(b, f)) for f in b.__dataclass_fields__
-                   if f != "__msgtype__")  # fmt: skip
-    if isinstance(a, float) and isinstance(b, float):
-        return a == b or (math.isnan(a) and math.isnan(b))
-    return a == b

@@ -46,10 +46,12 @@ class Comparison:
     first: tuple[float, tuple[str, ...]] | None = None
 
 
-def _equal(a: Any, b: Any) -> bool:
-    """``a`` (rosbags) equals ``b`` (rclpy) exactly, nested messages field by field."""
+def fields_equal(a: Any, b: Any) -> bool:
+    """``a`` (rosbags) equals ``b`` (rclpy) exactly, nested messages field by field (NaN equal
+    to NaN; ``cycle_time`` aside).
+    """
     if hasattr(a, "__dataclass_fields__"):
-        return all(_equal(getattr(a, f), getattr(b, f)) for f in a.__dataclass_fields__
+        return all(fields_equal(getattr(a, f), getattr(b, f)) for f in a.__dataclass_fields__
                    if f not in _IGNORED)  # fmt: skip
     if isinstance(a, float) and isinstance(b, float):
         return a == b or (math.isnan(a) and math.isnan(b))
@@ -79,7 +81,7 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
             matched += 1
             bad = tuple(
                 f for f in rec.__dataclass_fields__
-                if f not in _IGNORED and not _equal(getattr(rec, f), getattr(off, f))
+                if f not in _IGNORED and not fields_equal(getattr(rec, f), getattr(off, f))
             )  # fmt: skip
             if not bad:
                 identical += 1

@@ -236,7 +236,7 @@ class OfflinePredictor:
         self._first_joint_ns = min(firsts, default=0)  # the node's first joint state
         self.joints_missing: float | None = None
         """When the bag starts after the node's first joint state: by how much [s]."""
-        self._joints_fed = 0
+        self._took_joint = False  # with recorded inputs: a joint state was taken
 
     @property
     def topics(self) -> tuple[str, ...]:
@@ -336,9 +336,9 @@ class OfflinePredictor:
         stamp = convert.stamp_to_ns(msg.header.stamp)
         if stamp < self._first_joint_ns - _STAMP_SLACK_NS:
             return False
-        if not self._joints_fed and stamp > self._first_joint_ns + _STAMP_SLACK_NS:
+        if not self._took_joint and stamp > self._first_joint_ns + _STAMP_SLACK_NS:
             self.joints_missing = (stamp - self._first_joint_ns) * 1e-9
-        self._joints_fed += 1
+        self._took_joint = True
         return True
 
     def _timer(self, log_ns: int) -> list[Cycle]:
