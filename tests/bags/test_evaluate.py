@@ -75,7 +75,9 @@ def _outputs(ev) -> list[str]:
 
 
 def _rewrite(src: Path, dst: Path, edit) -> None:
-    """Copy a bag, each message through ``edit(topic, log_ns, data) -> (log_ns, data) | None``."""
+    """Copy a bag, each message logged at ``edit(topic, s since the bag's start, log_ns)``
+    (dropped where that is ``None``).
+    """
     from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.writer import BagWriter
 
@@ -83,9 +85,9 @@ def _rewrite(src: Path, dst: Path, edit) -> None:
         for name, t in r.topics.items():
             w.add_topic(name, t.msgtype, t.offered_qos)
         for m in r.messages():
-            kept = edit(m.topic, m.log_ns, m.data)
-            if kept is not None:
-                w.write(m.topic, kept[1], kept[0])
+            log_ns = edit(m.topic, (m.log_ns - r.start_ns) * 1e-9, m.log_ns)
+            if log_ns is not None:
+                w.write(m.topic, m.data, log_ns)
 
 
 def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
@@ -94,13 +96,9 @@ def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
     from tipover_predictor.bags.evaluate import evaluate_bag
 
     late = 50_000_000  # 50 ms: from 1.5 s on, logged 2.5 cycles after it was sent
-    t0 = None
 
-    def delay_valves(topic, log_ns, data):
-        nonlocal t0
-        t0 = t0 or log_ns
-        later = topic.startswith("/valves/") and log_ns - t0 >= 1.5e9
-        return (log_ns + late if later else log_ns), data
+    def delay_valves(topic, t, log_ns):
+        return log_ns + late if topic.startswith("/valves/") and t >= 1.5 else log_ns
 
     _rewrite(short_bag, tmp_path / "late", delay_valves)
     reference = _outputs(evaluate_bag(short_bag))
@@ -114,12 +112,8 @@ def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
 def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, caplog):
     from tipover_predictor.bags.evaluate import evaluate_bag
 
-    t0 = None
-
-    def drop_boom(topic, log_ns, data):
-        nonlocal t0
-        t0 = t0 or log_ns
-        return None if topic == "/valves/boom" and log_ns - t0 < 2.0e9 else (log_ns, data)
+    def drop_boom(topic, t, log_ns):
+        return None if topic == "/valves/boom" and t < 2.0 else log_ns
 
     _rewrite(short_bag, tmp_path / "dropped", drop_boom)
     ev = evaluate_bag(tmp_path / "dropped", inputs="recorded")
@@ -127,7 +121,7 @@ def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, 
     assert "inputs the bag does not hold" in caplog.text
     with pytest.raises(Exception, match="needs the live /tipover/margin"):
         _rewrite(short_bag, tmp_path / "no_margins",
-                 lambda topic, log_ns, data: None if topic == "/tipover/margin" else (log_ns, data))
+                 lambda topic, t, log_ns: None if topic == "/tipover/margin" else log_ns)
         evaluate_bag(tmp_path / "no_margins", inputs="recorded")
 
 
@@ -138,12 +132,8 @@ def test_recorded_inputs_skip_what_the_node_never_had_and_report_what_the_bag_la
     starts later than that is reported."""
     from tipover_predictor.bags.evaluate import evaluate_bag
 
-    t0 = None
-
-    def late_start(topic, log_ns, data):
-        nonlocal t0
-        t0 = t0 or log_ns
-        return None if topic == "/joint_states" and log_ns - t0 < 0.5e9 else (log_ns, data)
+    def late_start(topic, t, log_ns):
+        return None if topic == "/joint_states" and t < 0.5 else log_ns
 
     _rewrite(short_bag, tmp_path / "late_start", late_start)
     ev = evaluate_bag(tmp_path / "late_start", inputs="recorded")
@@ -191,16 +181,13 @@ def test_gap_in_joint_states_gives_stale_cycles(short_bag, tmp_path):
     from tipover_core.alerts import AlertLevel
     from tipover_predictor.bags.evaluate import evaluate_bag
     from tipover_predictor.bags.reader import BagReader
-    from tipover_predictor.bags.writer import BagWriter
 
-    with BagReader(short_bag) as r, BagWriter(tmp_path / "gap") as w:
+    with BagReader(short_bag) as r:
         t0 = r.start_ns
-        for name, t in r.topics.items():
-            w.add_topic(name, t.msgtype, t.offered_qos)
-        for m in r.messages():
-            if m.topic == "/joint_states" and 1.5e9 <= m.log_ns - t0 < 2.0e9:
-                continue  # the joint states stop for 0.5 s; the IMU goes on
-            w.write(m.topic, m.data, m.log_ns)
+    # the joint states stop for 0.5 s; the IMU goes on
+    _rewrite(short_bag, tmp_path / "gap",
+             lambda topic, t, log_ns: None if topic == "/joint_states" and 1.5 <= t < 2.0
+             else log_ns)  # fmt: skip
     ev = evaluate_bag(tmp_path / "gap")
     gap = [c for c in ev.cycles if 1.5 < c.time - t0 * 1e-9 < 2.0]
     stale = [c for c in gap if c.out.level == AlertLevel.STALE]
