@@ -64,7 +64,7 @@ def test_batched_rollouts_and_recorded_inputs_change_no_bit(short_bag):
 
     runs = [evaluate_bag(short_bag, batch=1), evaluate_bag(short_bag, batch=64),
             evaluate_bag(short_bag, inputs="recorded", batch=7)]  # fmt: skip
-    assert not runs[2].incomplete
+    assert not runs[2].incomplete and runs[2].replayed == len(runs[2].cycles)
     for other in runs[1:]:
         assert _outputs(other) == _outputs(runs[0])
 

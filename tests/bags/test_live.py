@@ -118,6 +118,8 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     assert len(answered) > 0.5 * RUN_S * 50, f"too few live cycles: {len(answered)}"
     print(f"live cycles compared: {len(answered)}; recorded-input cycles the bag lacked: "
           f"{len(ev.incomplete)}")
+    # every cycle the node answered was replayed with its recorded inputs, not the bag's view
+    assert ev.replayed >= len(answered), (ev.replayed, len(answered))
     return Run(answered, offline, replayed, ev.joints_missing, processes.logs())
 
 

@@ -232,6 +232,8 @@ class OfflinePredictor:
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
         self.incomplete: list[float] = []
         """Stamps [s] of the cycles whose recorded inputs the bag does not hold in full."""
+        self.replayed = 0
+        """Cycles run with the live node's recorded inputs (the others: the bag's view)."""
         firsts = [v[3] for v in (recorded or {}).values() if v[3] > 0]
         self._first_joint_ns = min(firsts, default=0)  # the node's first joint state
         self.joints_missing: float | None = None
@@ -323,10 +325,14 @@ class OfflinePredictor:
             return []
         if self._recorded is not None:
             # the live node's view where it answered this stamp; else the bag's up to here
-            limits = self._recorded.get(convert.stamp_to_ns(msg.header.stamp))
+            # keyed like the node's margin header: the joint stamp through float seconds
+            # (which can move it by a few hundred ns at epoch times)
+            limits = self._recorded.get(convert.stamp_to_ns(convert.s_to_stamp(fields[0])))
             self._release(limits, log_ns)
-            if limits is not None and not self._complete(limits):
-                self.incomplete.append(fields[0])
+            if limits is not None:
+                self.replayed += 1
+                if not self._complete(limits):
+                    self.incomplete.append(fields[0])
         return self._cycle(log_ns, fields[0], fields[0])
 
     def _node_had(self, msg: Any) -> bool:
@@ -399,6 +405,8 @@ class Evaluation:
     """``inputs="recorded"``: stamps [s] of the cycles whose inputs the bag lacks in part."""
     joints_missing: float | None = None
     """``inputs="recorded"``: how long [s] before the bag's first joint state the node's was."""
+    replayed: int = 0
+    """``inputs="recorded"``: cycles that got the live node's inputs."""
 
 
 def _csv_value(v: Any) -> str:
@@ -525,7 +533,7 @@ def evaluate_bag(
     if csv_path is not None:
         _write_csv(Path(csv_path), cycles, summary.t0)
     return Evaluation(summary, cycles, dict(skipped), predictor.incomplete,
-                      predictor.joints_missing)  # fmt: skip
+                      predictor.joints_missing, predictor.replayed)  # fmt: skip
 
 
 def _write_bag(path: Path, cycles: list[Cycle], settings: Settings) -> None:
