@@ -2,7 +2,7 @@
 
     python bench/bench_rollout.py
 
-One 3 s rollout (RK4, 5 ms steps, hydraulics included); both branches of a prediction, one
+One 3 s rollout (adaptive Dormand–Prince steps of at most 50 ms, hydraulics included); both branches of a prediction, one
 after the other and in one parallel call (``Predictor.rollouts``), and a batch of 64 such
 rollouts, with the ratios measured in the same run; then the full monitor cycle (state
 estimation, current margins, both branches, one hypothesis every third cycle) on the
@@ -44,7 +44,9 @@ def main() -> None:
     jobs = [Rollout(model.mp, q, qd, h, 1, (-0.4 * k / 63, 1.0)) for k in range(64)]
     pred.rollouts(jobs)
     batch = min(timeit.repeat(lambda: pred.rollouts(jobs), number=2, repeat=5)) / 2
-    print(f"one 3 s rollout (600 RK4 steps)      {one * 1e3:6.2f} ms = {3.0 / one:5.0f}x real time")
+    steps = pred.branch(model.mp, q, qd, h, 1, (-0.4, 1.0)).steps
+    print(f"one 3 s rollout ({steps:3d} DP5 steps)      {one * 1e3:6.2f} ms = "
+          f"{3.0 / one:5.0f}x real time")  # fmt: skip
     print(f"both branches, one after the other   {serial * 1e3:6.2f} ms")
     print(f"both branches, one parallel call     {both * 1e3:6.2f} ms  "
           f"({serial / both:.2f}x faster)")  # fmt: skip

@@ -1,5 +1,6 @@
-"""Horizon rollouts: the batched parallel call is the serial kernel, bit for bit, and the
-monitor's shortcuts (one rollout for both branches at neutral spools) change no result."""
+"""Horizon rollouts: the adaptive rollout agrees with a fine fixed-step run of the machine,
+the batched parallel call is the serial kernel, bit for bit, and the monitor's shortcuts (one
+rollout for both branches at neutral spools) change no result."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ from tipover_core.estimate import estimate_hydraulics
 from tipover_core.monitor import Monitor
 from tipover_core.params import MP
 from tipover_core.predict import Predictor, Rollout
+from tipover_core.rollout import moment_fractions
 from tipover_core.scenarios import load_scenario
+from tipover_core.simulate import Drive, simulate
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +33,52 @@ def _jobs(scen, model, res) -> list[Rollout]:
         u = tuple(float(x) for x in rng.uniform(-1.0, 1.0, 2))
         jobs.append(Rollout(mp, res.q[i], res.qd[i], res.h[i], int(res.phase[i]), u))
     return jobs
+
+
+def _fine_run_scores(model, q, qd, h, phase, u, horizon):
+    """Min margin, rear and front lift-off times and peak pitch of the machine run forward by
+    the fixed-step RK4 integrator at 0.25 ms, scored every 0.25 ms."""
+    drive = Drive("valves", np.array([0.0, horizon + 1.0]), np.array([u, u], dtype=float))
+    y0 = np.concatenate([q, qd, h])
+    res = simulate(model, drive, horizon, y0=y0, phase0=phase, dt=2.5e-4, record_dt=2.5e-4)
+    work = (np.empty((4, 2)), np.empty((2, 2)), np.zeros(5), np.empty((4, 2)), np.empty(4))
+    margin = min(min(moment_fractions(model.mp, res.q[k], int(res.phase[k]), *work)[:2])
+                 for k in range(res.t.size))  # fmt: skip
+    peak = res.pitch[np.argmax(np.abs(res.pitch))]
+    return margin, res.liftoff_time(), res.front_liftoff_time(), peak
+
+
+def _scenario_states(name: str, every_s: float):
+    scen = load_scenario(name)
+    model = scen.model()
+    res = scen.run(model)
+    step = round(every_s / (res.t[1] - res.t[0]))
+    for i in range(step // 2, res.t.size, step):
+        yield model, res.q[i], res.qd[i], res.h[i], int(res.phase[i]), scen.valves_at(res.t[i])
+
+
+def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
+    """Along the tip-over, braking, backward-tip (the stiffest chambers) and creep scenarios,
+    both branches: the adaptive rollout's scores match a 0.25 ms RK4 run of the same machine,
+    scored by separate code, while the machine has not fallen."""
+    compared = lifted = 0
+    for name in ("pick_and_place", "braking_stop", "backward_tip", "creep_to_limit"):
+        for model, q, qd, h, phase, u in _scenario_states(name, 1.5):
+            pred = Predictor(model.hp)
+            for uu in (u, (0.0, 0.0)):
+                r = pred.branch(model.mp, q, qd, h, phase, uu)
+                margin, t_rear, t_front, peak = _fine_run_scores(model, q, qd, h, phase, uu, 3.0)
+                if abs(peak) > 0.5 or abs(r.peak_pitch) > 0.5:
+                    continue  # falling: the scores past the point of no return are moot
+                compared += 1
+                assert r.min_margin == pytest.approx(margin, abs=2e-3), (name, uu)
+                assert r.peak_pitch == pytest.approx(peak, abs=1e-3), (name, uu)
+                t_lift = min(t_rear, t_front)
+                assert r.time_to_liftoff == pytest.approx(t_lift, abs=5e-3), (name, uu)
+                if np.isfinite(t_lift):
+                    lifted += 1
+                    assert r.lifted_edge == (1 if t_rear <= t_front else 2)
+    assert compared >= 40 and lifted >= 5, (compared, lifted)
 
 
 def test_batched_rollouts_equal_the_serial_kernel_bit_for_bit(run):

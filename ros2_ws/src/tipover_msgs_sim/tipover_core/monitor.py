@@ -105,7 +105,8 @@ class MonitorConfig:
         stale: input age beyond which the monitor reports STALE [s] (``stale_s``).
         deadman: valve command age beyond which it counts as neutral [s] (``deadman_s``).
         payload: payload mass to assume [kg] (``payload_kg``), ``None`` to estimate it.
-        dt: rollout step [s] (``rollout_dt_s``).
+        max_step: longest rollout integration step [s] (``rollout_max_step_s``).
+        rtol: relative error tolerance of the rollout integration [1] (``rollout_rtol``).
         band_every: cycles between two hypothesis rollouts (``band_every``).
         payload_band: half-width of the payload hypotheses around a given payload [1].
         suspension_band: relative stiffness and damping drop of the soft hypothesis [1].
@@ -118,7 +119,8 @@ class MonitorConfig:
     stale: float = 0.2
     deadman: float = 0.2
     payload: float | None = None
-    dt: float = 5e-3
+    max_step: float = 0.05
+    rtol: float = 1e-6
     band_every: int = 3
     payload_band: float = 0.05
     suspension_band: float = 0.3
@@ -133,8 +135,8 @@ class MonitorConfig:
             ModelError: unknown key or invalid value.
         """
         keys = {"horizon_s": "horizon", "rate_hz": "rate", "stale_s": "stale",
-                "deadman_s": "deadman", "payload_kg": "payload", "rollout_dt_s": "dt",
-                "payload_band": "payload_band", "suspension_band": "suspension_band"}  # fmt: skip
+                "deadman_s": "deadman", "payload_kg": "payload",
+                "rollout_max_step_s": "max_step", "rollout_rtol": "rtol", "payload_band": "payload_band", "suspension_band": "suspension_band"}  # fmt: skip
         unknown = set(d) - set(keys) - {"thresholds", "joint_names", "band_every"}
         if unknown:
             raise ModelError(f"monitor config: unknown keys {sorted(unknown)}")
@@ -153,7 +155,7 @@ class MonitorConfig:
         cfg = cls(**kw)
         if not (0.0 <= cfg.payload_band < 1.0 and 0.0 <= cfg.suspension_band < 1.0):
             raise ModelError("monitor config: payload_band and suspension_band must be in [0, 1)")
-        for name in ("horizon", "rate", "stale", "deadman", "dt"):
+        for name in ("horizon", "rate", "stale", "deadman", "max_step", "rtol"):
             v = getattr(cfg, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ModelError(f"monitor config: {name} must be finite and > 0, got {v!r}")
@@ -243,7 +245,8 @@ class Monitor:
     def __init__(self, model: LogLoaderModel, config: MonitorConfig | None = None) -> None:
         self.config = config or MonitorConfig()
         self.model = model
-        self.predictor = Predictor(model.hp, self.config.horizon, self.config.dt)
+        self.predictor = Predictor(model.hp, self.config.horizon, self.config.max_step,
+                                   self.config.rtol)
         self.alerts = AlertStateMachine(self.config.thresholds)
         self.payload = PayloadEstimator(model, prior_mass=self.config.payload)
         self._full_speed = function_speeds(model.hp, 0.3, -1.3)

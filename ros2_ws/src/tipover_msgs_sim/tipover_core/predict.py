@@ -23,6 +23,7 @@ from tipover_core.rollout import (
     R_MAX_LIFT,
     R_MIN_MARGIN,
     R_PEAK_PITCH,
+    R_STEPS,
     R_T_LIFTOFF,
     R_T_NO_RETURN,
     rollout_batch,
@@ -43,12 +44,14 @@ class BranchResult:
     peak_pitch: float  # q3 of largest magnitude [rad]
     lifted_edge: int  # 0 none, 1 rear, 2 front
     max_lift: float  # largest edge height above the springs' natural length [m]
+    steps: int = 0  # integration steps the rollout took (all rollouts, for a combination)
 
     @classmethod
     def from_array(cls, r: np.ndarray) -> BranchResult:
         """From the kernel's result array."""
         return cls(float(r[R_MIN_MARGIN]), float(r[R_T_LIFTOFF]), float(r[R_T_NO_RETURN]),
-                   float(r[R_PEAK_PITCH]), int(r[R_LIFT_EDGE]), float(r[R_MAX_LIFT]))  # fmt: skip
+                   float(r[R_PEAK_PITCH]), int(r[R_LIFT_EDGE]), float(r[R_MAX_LIFT]),
+                   int(r[R_STEPS]))  # fmt: skip
 
     def badness(self) -> tuple[float, float, float, float]:
         """Sort key: earlier no-return, larger rotation, higher lift, lower margin is worse."""
@@ -92,23 +95,21 @@ class Predictor:
     Args:
         hp: packed hydraulic parameters (``LogLoaderModel.hp``).
         horizon: prediction horizon [s].
-        dt: rollout integration step [s]. 5 ms: the stiffest chamber-pressure mode of the
-            bundled hydraulics (a real eigenvalue down to about -590 1/s in the scenarios)
-            puts RK4's stability limit near 5 ms.
-        check_every: score every n-th step.
+        max_step: longest rollout step [s]; the steps adapt to the error tolerance below it
+            (:mod:`tipover_core.dopri`), and the scores come at least this often.
+        rtol: relative error tolerance of the rollout steps [1].
         max_pitch: the base counts as fallen beyond this pitch [rad].
 
     The mechanical parameters come with each call (``mp``), so one predictor evaluates
     payload or suspension hypotheses without rebuilding anything.
     """
 
-    def __init__(self, hp: np.ndarray, horizon: float = 3.0, dt: float = 5e-3,
-                 check_every: int = 2, max_pitch: float = 1.0) -> None:  # fmt: skip
+    def __init__(self, hp: np.ndarray, horizon: float = 3.0, max_step: float = 0.05,
+                 rtol: float = 1e-6, max_pitch: float = 1.0) -> None:  # fmt: skip
         self.hp = hp
         self.horizon = horizon
-        self.dt = dt
-        self.nsteps = max(1, round(horizon / dt))
-        self.check_every = check_every
+        self.max_step = max_step
+        self.rtol = rtol
         self.max_pitch = max_pitch
         self._y = np.empty(NY)
         self._out = np.empty(N_RESULT)
@@ -120,8 +121,8 @@ class Predictor:
         """One rollout from ``(q, q̇, h)`` in ``phase`` with valve commands ``u`` held."""
         self._y[:5], self._y[5:10], self._y[10:] = q, qd, h
         self._u[0], self._u[1] = u
-        rollout_kernel(mp, self.hp, self._y, phase, self._u, self.dt, self.nsteps,
-                       self.check_every, self.max_pitch, self._out)  # fmt: skip
+        rollout_kernel(mp, self.hp, self._y, phase, self._u, self.horizon, self.max_step,
+                       self.rtol, self.max_pitch, self._out)  # fmt: skip
         return BranchResult.from_array(self._out)
 
     def rollouts(self, jobs: Sequence[Rollout]) -> list[BranchResult]:
@@ -143,7 +144,7 @@ class Predictor:
             ys[j, :5], ys[j, 5:10], ys[j, 10:] = job.q, job.qd, job.h
             phases[j] = job.phase
             us[j] = job.u
-        rollout_batch(mps, self.hp, ys, phases, us, self.dt, self.nsteps, self.check_every,
+        rollout_batch(mps, self.hp, ys, phases, us, self.horizon, self.max_step, self.rtol,
                       self.max_pitch, outs)  # fmt: skip
         return [BranchResult.from_array(outs[j]) for j in range(n)]
 
@@ -173,6 +174,7 @@ def pessimistic(results: list[BranchResult]) -> BranchResult:
         peak_pitch=peak,
         lifted_edge=worst.lifted_edge,
         max_lift=max(r.max_lift for r in results),
+        steps=sum(r.steps for r in results),
     )
 
 

@@ -1,7 +1,8 @@
 """Horizon rollouts: the machine run forward from an estimated state, scored as it goes.
 
-:func:`rollout_kernel` integrates the full model (hydraulics included) with the compiled RK4
-under constant valve commands and, every ``check_every`` steps, scores the predicted state:
+:func:`rollout_kernel` integrates the full model (hydraulics included) in adaptive
+Dormand–Prince steps (:mod:`tipover_core.dopri`) under constant valve commands and, after
+every step, scores the predicted state:
 
 * the static moment-margin fraction about each edge (:mod:`tipover_core.stability`: 1 = no
   overturning moment, 0 = mass centre over the edge), minimum over the horizon;
@@ -24,25 +25,25 @@ import numba
 import numpy as np
 
 from tipover_core._jit import njit, njit_parallel
+from tipover_core.dopri import dp5_attempt, new_dp5_workspace, next_step
 from tipover_core.integrator import (
     CONTACT_COMPLIANT,
     DRIVE_VALVES,
     NAUX,
     contact_events,
+    deriv,
     new_workspace,
-    rk4_step,
 )
 from tipover_core.params import MP
 from tipover_core.planar import body_state, edge_points
 
-R_MIN_MARGIN, R_T_LIFTOFF, R_T_NO_RETURN, R_PEAK_PITCH, R_LIFT_EDGE, R_T_MIN_MARGIN, R_MAX_LIFT = (
-    range(7)
-)
-N_RESULT = 7
+(R_MIN_MARGIN, R_T_LIFTOFF, R_T_NO_RETURN, R_PEAK_PITCH, R_LIFT_EDGE, R_T_MIN_MARGIN, R_MAX_LIFT,
+ R_STEPS) = range(8)  # fmt: skip
+N_RESULT = 8
 """Rollout result layout: min margin fraction [1], time to lift-off [s] (inf if none), time to
 the point of no return [s] (inf if none), peak pitch q3 [rad], lifted edge (0 none, 1 rear,
 2 front), time of the minimum margin [s], largest height of an edge above the springs'
-natural length [m] (0 if none lifts)."""
+natural length [m] (0 if none lifts), number of integration steps taken."""
 
 _M3, _M4, _M5, _MPAY, _X0 = MP.m3, MP.m4, MP.m5, MP.mpay, MP.x0
 
@@ -78,12 +79,24 @@ def moment_fractions(mp, q, phase, pos, edges, zero, acc, alpha):
 
 
 @njit
-def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, out):
-    """Run the machine from ``y0`` (16,) in ``phase0`` for ``nsteps`` RK4 steps of ``dt`` [s]
-    with valve commands ``u`` (2,) held, scoring every ``check_every`` steps into ``out``
-    (:data:`N_RESULT`,). ``y0`` is not modified.
+def _crossing(t, h, g0, g1):
+    """Time in the step ``[t, t + h]`` at which ``g`` (linear in between) rises through 0; the
+    step's end if it did not (``g0 = -inf``: no previous step)."""
+    if g0 < 0.0 <= g1 and not math.isinf(g0):
+        return t + h * g0 / (g0 - g1)
+    return t + h
+
+
+@njit
+def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, out):
+    """Run the machine from ``y0`` (16,) in ``phase0`` for ``horizon`` [s] with valve commands
+    ``u`` (2,) held, in adaptive Dormand–Prince steps of at most ``max_step`` [s] (relative
+    tolerance ``rtol``, :mod:`tipover_core.dopri`), scoring every step into ``out``
+    (:data:`N_RESULT`,). Lift-off and no-return times are interpolated within the step in
+    which they occur. ``y0`` is not modified.
     """
     y = y0.copy()
+    yn = np.empty_like(y)
     phase = phase0
     aux = np.zeros(NAUX)
     sched_t = np.array([0.0, 1e9])
@@ -96,6 +109,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, ou
     acc = np.empty((4, 2))
     alpha = np.empty(4)
     ws = new_workspace()
+    ks = new_dp5_workspace()
     x0 = mp[_X0]
     out[R_MIN_MARGIN] = math.inf
     out[R_T_LIFTOFF] = math.inf
@@ -104,45 +118,79 @@ def rollout_kernel(mp, hp, y0, phase0, u, dt, nsteps, check_every, max_pitch, ou
     out[R_LIFT_EDGE] = 0.0
     out[R_T_MIN_MARGIN] = 0.0
     out[R_MAX_LIFT] = 0.0
+    out[R_STEPS] = 0.0
+    deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, phase, sched_t, sched_v, ks[0], aux,
+          ws)  # fmt: skip
     t = 0.0
-    for k in range(nsteps + 1):
-        if k > 0:
-            rk4_step(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase, dt, sched_t, sched_v,
-                     aux, ws)  # fmt: skip
-            t = k * dt
-            phase, _ = contact_events(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase,
-                                      sched_t, sched_v, aux, False)  # fmt: skip
+    h = max_step
+    t_prev = 0.0
+    # the previous step's crossing functions: rear / front edge height above x0 [m], mass
+    # centre beyond the front / rear edge [m], pitch beyond max_pitch [rad]
+    g_rear = g_front = g_fwd = g_back = g_fell = -math.inf
+    while True:
+        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges, zero, acc, alpha)
         if abs(y[2]) > abs(out[R_PEAK_PITCH]):
             out[R_PEAK_PITCH] = y[2]
-        fell = abs(y[2]) > max_pitch
-        if k % check_every != 0 and not fell:
-            continue
-        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges, zero, acc, alpha)
         frac = ff if ff < fr else fr
         if frac < out[R_MIN_MARGIN]:
             out[R_MIN_MARGIN] = frac
             out[R_T_MIN_MARGIN] = t
-        front_up = phase == 1 and edges[1, 1] > x0
         lift = max(edges[0, 1], edges[1, 1]) - x0
         if lift > out[R_MAX_LIFT]:
             out[R_MAX_LIFT] = lift
-        if math.isinf(out[R_T_LIFTOFF]) and (phase == 2 or front_up):
-            out[R_T_LIFTOFF] = t
+        dt = t - t_prev
+        fell = abs(y[2]) > max_pitch
+        front_up = phase == 1 and edges[1, 1] > x0
+        t_lift = math.inf
+        if phase == 2:
+            t_lift = _crossing(t_prev, dt, g_rear, edges[0, 1] - x0)
+        elif front_up:
+            t_lift = _crossing(t_prev, dt, g_front, edges[1, 1] - x0)
+        if math.isinf(out[R_T_LIFTOFF]) and not math.isinf(t_lift):
+            out[R_T_LIFTOFF] = t_lift
             out[R_LIFT_EDGE] = 1.0 if phase == 2 else 2.0
-        beyond = (phase == 2 and xc > xb) or (front_up and xc < xa)
-        if math.isinf(out[R_T_NO_RETURN]) and (beyond or fell):
-            out[R_T_NO_RETURN] = t
-        if fell:
+        if math.isinf(out[R_T_NO_RETURN]):
+            if fell:
+                out[R_T_NO_RETURN] = _crossing(t_prev, dt, g_fell, abs(y[2]) - max_pitch)
+            elif phase == 2 and xc > xb:
+                out[R_T_NO_RETURN] = max(t_lift, _crossing(t_prev, dt, g_fwd, xc - xb))
+            elif front_up and xc < xa:
+                out[R_T_NO_RETURN] = max(t_lift, _crossing(t_prev, dt, g_back, xa - xc))
+        if fell or t >= horizon:
             break
+        g_rear, g_front = edges[0, 1] - x0, edges[1, 1] - x0
+        g_fwd, g_back, g_fell = xc - xb, xa - xc, abs(y[2]) - max_pitch
+        while True:
+            h = min(h, horizon - t)
+            err = dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol)
+            if err <= 1.0:
+                break
+            h = next_step(h, err, False, max_step)
+        t_prev = t
+        # the last step lands on the horizon exactly, whatever the round-off of the others
+        t = horizon if horizon - (t + h) < 1e-9 * horizon else t + h
+        dt_accepted = h
+        for i in range(y.shape[0]):
+            y[i] = yn[i]
+            ks[0][i] = ks[6][i]
+        out[R_STEPS] += 1.0
+        new_phase, _ = contact_events(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase,
+                                      sched_t, sched_v, aux, False)  # fmt: skip
+        if new_phase != phase:
+            # new coordinates: the carried-over derivative no longer applies
+            phase = new_phase
+            deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase, sched_t, sched_v, ks[0],
+                  aux, ws)  # fmt: skip
+        h = next_step(dt_accepted, err, True, max_step)
 
 
 @njit_parallel
-def rollout_batch(mps, hp, y0s, phases, us, dt, nsteps, check_every, max_pitch, outs):
+def rollout_batch(mps, hp, y0s, phases, us, horizon, max_step, rtol, max_pitch, outs):
     """Independent rollouts ``j`` of :func:`rollout_kernel` (mechanical parameters ``mps[j]``,
     start ``y0s[j]`` in ``phases[j]``, commands ``us[j]``) spread over the cores; results in
     ``outs[j]``. Each rollout's arithmetic is that of the serial kernel, so the results are
     the same bits whatever the number of threads.
     """
     for j in numba.prange(y0s.shape[0]):
-        rollout_kernel(mps[j], hp, y0s[j], phases[j], us[j], dt, nsteps, check_every,
+        rollout_kernel(mps[j], hp, y0s[j], phases[j], us[j], horizon, max_step, rtol,
                        max_pitch, outs[j])  # fmt: skip

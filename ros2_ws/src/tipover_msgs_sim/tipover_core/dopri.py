@@ -1,0 +1,99 @@
+"""Adaptive Dormand–Prince 5(4) steps for the machine, for the horizon rollouts.
+
+The rollouts integrate the full model (hydraulics included) for seconds ahead. A fixed step
+must be as short as the stiffest moment of the run allows: a chamber whose pressure mode has a
+real eigenvalue near -900 1/s (a cylinder at a stop, a spool closing on a moving load) needs
+steps of a few milliseconds, while most of a run has nothing faster than about -100 1/s. With
+the embedded error estimate the step follows the dynamics: short where a chamber is stiff,
+up to the caller's ``max_step`` elsewhere.
+
+:func:`dp5_attempt` tries one step and returns its error norm; :func:`next_step` is the usual
+controller. Errors are measured per component against :data:`ATOL` plus ``rtol`` times the
+component's size, in the root-mean-square norm (Hairer, Nørsett & Wanner, *Solving Ordinary
+Differential Equations I*, II.4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tipover_core._jit import njit
+from tipover_core.integrator import CONTACT_COMPLIANT, DRIVE_VALVES, NY, deriv
+
+ATOL = np.array([1e-6] * 5 + [1e-5] * 5 + [1e-4, 1e3, 1e3, 1e-4, 1e3, 1e3])
+"""Absolute error tolerance per state component: coordinates [m, rad] 1 µm / 1 µrad, rates
+[m/s, rad/s] 1e-5, spool positions [1] 1e-4, chamber pressures [Pa] 1 kPa (0.01 bar)."""
+
+_C2, _C3, _C4, _C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
+_A21 = 1 / 5
+_A31, _A32 = 3 / 40, 9 / 40
+_A41, _A42, _A43 = 44 / 45, -56 / 15, 32 / 9
+_A51, _A52, _A53, _A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
+_A61, _A62, _A63, _A64, _A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
+_B1, _B3, _B4, _B5, _B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
+# fifth- minus fourth-order weights: the error estimate
+_E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525,
+                                -1 / 40)  # fmt: skip
+
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
+
+
+@njit
+def new_dp5_workspace():
+    """Stage arrays for :func:`dp5_attempt`: ``k1 … k7`` and a stage state (separate arrays,
+    see :func:`tipover_core.integrator.new_workspace`)."""
+    return (np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
+            np.zeros(NY), np.zeros(NY))  # fmt: skip
+
+
+@njit
+def dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol):
+    """Try one step of ``h`` [s] from ``(t, y)`` (valve drive, compliant base); the result goes
+    to ``yn`` and the error norm is returned (accept when ≤ 1).
+
+    ``ks[0]`` must hold the derivative at ``(t, y)``; on return ``ks[6]`` holds the derivative
+    at ``(t + h, yn)``, the next step's first stage (first same as last). ``ws`` is the
+    derivative's workspace (:func:`tipover_core.integrator.new_workspace`), ``ks`` from
+    :func:`new_dp5_workspace`.
+    """
+    k1, k2, k3, k4, k5, k6, k7, yt = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6], ks[7]
+    dv, cc = DRIVE_VALVES, CONTACT_COMPLIANT
+    n = y.shape[0]
+    for i in range(n):
+        yt[i] = y[i] + h * _A21 * k1[i]
+    deriv(mp, hp, dv, cc, t + _C2 * h, yt, phase, sched_t, sched_v, k2, aux, ws)
+    for i in range(n):
+        yt[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
+    deriv(mp, hp, dv, cc, t + _C3 * h, yt, phase, sched_t, sched_v, k3, aux, ws)
+    for i in range(n):
+        yt[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+    deriv(mp, hp, dv, cc, t + _C4 * h, yt, phase, sched_t, sched_v, k4, aux, ws)
+    for i in range(n):
+        yt[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+    deriv(mp, hp, dv, cc, t + _C5 * h, yt, phase, sched_t, sched_v, k5, aux, ws)
+    for i in range(n):
+        yt[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
+                            + _A65 * k5[i])  # fmt: skip
+    deriv(mp, hp, dv, cc, t + h, yt, phase, sched_t, sched_v, k6, aux, ws)
+    for i in range(n):
+        yn[i] = y[i] + h * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+    deriv(mp, hp, dv, cc, t + h, yn, phase, sched_t, sched_v, k7, aux, ws)
+    s = 0.0
+    for i in range(n):
+        e = h * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
+                 + _E7 * k7[i])  # fmt: skip
+        scale = ATOL[i] + rtol * max(abs(y[i]), abs(yn[i]))
+        s += (e / scale) ** 2
+    return math.sqrt(s / n)
+
+
+@njit
+def next_step(h, err, accepted, max_step):
+    """The step [s] to try after a step of ``h`` with error norm ``err``: the fifth-root law
+    with a safety factor, growth at most 5× (none after a rejection), shrinking at most 5×,
+    never above ``max_step``."""
+    factor = _MAX_FACTOR if err == 0.0 else _SAFETY * err**-0.2
+    factor = min(_MAX_FACTOR if accepted else 1.0, max(_MIN_FACTOR, factor))
+    return min(max_step, h * factor)
