@@ -136,7 +136,8 @@ class MonitorConfig:
         """
         keys = {"horizon_s": "horizon", "rate_hz": "rate", "stale_s": "stale",
                 "deadman_s": "deadman", "payload_kg": "payload",
-                "rollout_max_step_s": "max_step", "rollout_rtol": "rtol", "payload_band": "payload_band", "suspension_band": "suspension_band"}  # fmt: skip
+                "rollout_max_step_s": "max_step", "rollout_rtol": "rtol",
+                "payload_band": "payload_band", "suspension_band": "suspension_band"}  # fmt: skip
         unknown = set(d) - set(keys) - {"thresholds", "joint_names", "band_every"}
         if unknown:
             raise ModelError(f"monitor config: unknown keys {sorted(unknown)}")
