@@ -3,11 +3,12 @@
     python bench/bench_rollout.py
 
 One 3 s rollout (adaptive Dormand–Prince steps of at most 50 ms, hydraulics included); both
-branches of a prediction, one after the other and in one parallel call (``Predictor.rollouts``), and a batch of 64 such
-rollouts, with the ratios measured in the same run; then the full monitor cycle (state
-estimation, current margins, both branches, one hypothesis every third cycle) on the
-pick-and-place, with the CPU share that gives at 50 Hz, and the offline evaluation of the same
-run with the cycles' rollouts batched as ``tipover evaluate`` does.
+branches of a prediction, one after the other and in one parallel call
+(``Predictor.rollouts``), and a batch of 64 such rollouts, with the ratios measured in the
+same run; then the full monitor cycle (state estimation, current margins, both branches, one
+hypothesis every third cycle) on the pick-and-place, with the CPU share that gives at 50 Hz,
+and the offline evaluation of the same run with the cycles' rollouts batched as
+``tipover evaluate`` does.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
-"""Helpers of the bag tests: message samples and field comparison (node processes: see
-``tests/node_processes.py``).
+"""Helpers of the bag tests: message samples and field comparison.
+
+For the node processes, see ``tests/node_processes.py``.
 """
 
 from __future__ import annotations

@@ -75,8 +75,9 @@ def _outputs(ev) -> list[str]:
 
 
 def _rewrite(src: Path, dst: Path, edit) -> None:
-    """Copy a bag, each message logged at ``edit(topic, s since the bag's start, log_ns)``
-    (dropped where that is ``None``).
+    """Copy a bag, each message logged at ``edit(topic, s since the bag's start, log_ns)``.
+
+    A message is dropped where that is ``None``.
     """
     from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.writer import BagWriter
@@ -91,8 +92,11 @@ def _rewrite(src: Path, dst: Path, edit) -> None:
 
 
 def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
-    """A valve command the recorder logged only after the cycle that used it: by stamps the
-    offline run misses it there, with the recorded inputs it has it, as the node had."""
+    """A valve command the recorder logged only after the cycle that used it.
+
+    By stamps the offline run misses it there, with the recorded inputs it has it, as the node
+    had.
+    """
     from tipover_predictor.bags.evaluate import evaluate_bag
 
     late = 50_000_000  # 50 ms: from 1.5 s on, logged 2.5 cycles after it was sent
@@ -120,16 +124,21 @@ def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, 
     assert ev.incomplete and ev.incomplete[-1] - ev.cycles[0].time < 2.0 + 1e-3
     assert "inputs the bag does not hold" in caplog.text
     with pytest.raises(Exception, match="needs the live /tipover/margin"):
-        _rewrite(short_bag, tmp_path / "no_margins",
-                 lambda topic, t, log_ns: None if topic == "/tipover/margin" else log_ns)
+        _rewrite(
+            short_bag,
+            tmp_path / "no_margins",
+            lambda topic, t, log_ns: None if topic == "/tipover/margin" else log_ns,
+        )
         evaluate_bag(tmp_path / "no_margins", inputs="recorded")
 
 
 def test_recorded_inputs_skip_what_the_node_never_had_and_report_what_the_bag_lacks(
     short_bag, tmp_path, caplog
 ):
-    """The payload estimate remembers every joint state since the node's first: a bag that
-    starts later than that is reported."""
+    """The payload estimate remembers every joint state since the node's first.
+
+    A bag that starts later than that is reported.
+    """
     from tipover_predictor.bags.evaluate import evaluate_bag
 
     def late_start(topic, t, log_ns):

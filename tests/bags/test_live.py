@@ -116,8 +116,10 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     start = first + WARMUP_S * 1e9
     answered = [m for m in live if m.level != AlertLevel.STALE and _ns(m) > start]
     assert len(answered) > 0.5 * RUN_S * 50, f"too few live cycles: {len(answered)}"
-    print(f"live cycles compared: {len(answered)}; recorded-input cycles the bag lacked: "
-          f"{len(ev.incomplete)}")
+    print(
+        f"live cycles compared: {len(answered)}; recorded-input cycles the bag lacked: "
+        f"{len(ev.incomplete)}"
+    )
     # every cycle the node answered was replayed with its recorded inputs, not the bag's view
     assert ev.replayed >= len(answered), (ev.replayed, len(answered))
     return Run(answered, offline, replayed, ev.joints_missing, processes.logs())
@@ -181,4 +183,3 @@ def test_offline_with_recorded_inputs_equals_live_bit_for_bit(run):
         if bad:
             differ.append((_ns(m), bad))
     assert not differ, f"{len(differ)} of {len(run.answered)} cycles differ; first: {differ[:3]}"
-

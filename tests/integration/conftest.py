@@ -1,6 +1,7 @@
-"""Fixtures of the DDS integration tests: nodes in subprocesses (``tests/node_processes.py``;
-processes still alive at the end of a test get SIGINT, then SIGKILL after a grace period) and
-a probe node in the test.
+"""Fixtures of the DDS integration tests.
+
+Nodes in subprocesses (``tests/node_processes.py``; processes still alive at the end of a test
+get SIGINT, then SIGKILL after a grace period) and a probe node in the test.
 """
 
 from __future__ import annotations

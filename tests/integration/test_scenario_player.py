@@ -1,5 +1,8 @@
-"""The scenario player's start: it waits for ``min_subscribers`` on both valve topics (so that
-a recorder hears every command the predictor does), and after ``wait_s`` starts with one."""
+"""The scenario player's start.
+
+It waits for ``min_subscribers`` on both valve topics (so that a recorder hears every command
+the predictor does), and after ``wait_s`` starts with one.
+"""
 
 from __future__ import annotations
 

@@ -93,7 +93,10 @@ def test_gravity_is_gradient_of_potential(model, phase):
             return g * model.masses @ pos[:, 1]
 
         grad = np.array(
-            [(vg(q + eps * np.eye(5)[i]) - vg(q - eps * np.eye(5)[i])) / (2 * eps) for i in range(5)]
+            [
+                (vg(q + eps * np.eye(5)[i]) - vg(q - eps * np.eye(5)[i])) / (2 * eps)
+                for i in range(5)
+            ]
         )
         assert np.allclose(model.gravity(q, phase), grad, rtol=1e-7, atol=1e-3)
 
@@ -110,17 +113,19 @@ def test_suspension_forces_from_spring_potential_and_rayleigh(model, phase):
 
         def v_sp(qq):
             yr, yf = model.edge_heights(qq, phase)
-            return 0.5 * s.k_rear * (yr - s.natural_length) ** 2 + 0.5 * s.k_front * (
-                yf - s.natural_length
-            ) ** 2
+            return (
+                0.5 * s.k_rear * (yr - s.natural_length) ** 2
+                + 0.5 * s.k_front * (yf - s.natural_length) ** 2
+            )
 
-        def rayleigh(qqd):
+        def rayleigh(qqd, q=q):
             # edge vertical speeds by differentiating the exact heights along q̇
             yr1, yf1 = model.edge_heights(q + eps * qqd, phase)
             yr0, yf0 = model.edge_heights(q - eps * qqd, phase)
-            return 0.5 * s.b_rear * ((yr1 - yr0) / (2 * eps)) ** 2 + 0.5 * s.b_front * (
-                (yf1 - yf0) / (2 * eps)
-            ) ** 2
+            return (
+                0.5 * s.b_rear * ((yr1 - yr0) / (2 * eps)) ** 2
+                + 0.5 * s.b_front * ((yf1 - yf0) / (2 * eps)) ** 2
+            )
 
         h = 1e-6
         dv = np.array([(v_sp(q + h * e) - v_sp(q - h * e)) / (2 * h) for e in np.eye(5)])
@@ -147,11 +152,12 @@ def test_reading_of_the_tables(model):
     pos, _, _ = model.bodies(q, np.zeros(5), np.zeros(5), 1)
     edges = model.edges(q, 1)
     pivot = np.array([4.0, 0.5 + 1.5])  # boom pivot above the edge line
-    assert np.allclose(edges[0], pivot + [-4.0, -1.5])
-    assert np.allclose(edges[1], pivot + [1.0, -1.5])
-    assert np.allclose(pos[0], pivot + [-2.0, -0.6])  # base mass centre
-    assert np.allclose(pos[1], pivot + [5.2 - 2.9, 0.2])  # boom: (-2.9, 0.2) in the tip frame
-    assert np.allclose(pos[3], pivot + [7.0, 0.0])  # payload at the stick tip
+    assert np.allclose(edges[0], pivot + np.array([-4.0, -1.5]))
+    assert np.allclose(edges[1], pivot + np.array([1.0, -1.5]))
+    assert np.allclose(pos[0], pivot + np.array([-2.0, -0.6]))  # base mass centre
+    # boom: (-2.9, 0.2) in the tip frame
+    assert np.allclose(pos[1], pivot + np.array([5.2 - 2.9, 0.2]))
+    assert np.allclose(pos[3], pivot + np.array([7.0, 0.0]))  # payload at the stick tip
     # phase 2 describes the same machine from the front edge
     q2 = np.array([5.0, 0.5, 0.0, 0.0, 0.0])
     assert np.allclose(model.bodies(q2, np.zeros(5), np.zeros(5), 2)[0], pos)

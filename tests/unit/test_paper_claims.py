@@ -9,6 +9,8 @@ B = 0.75e5 / 1.5e5 / 3e5), so that claim is asserted for the valve-driven task o
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -37,13 +39,13 @@ def test_the_machine_tips_forward_and_recovers(scenario):
 def test_softer_suspension_is_less_stable(scenario):
     ks = (1.75e6, 3.5e6, 7e6, 14e6)
     peaks = [peak_rotation(scenario.run(scenario.model(k_rear=k, k_front=k))) for k in ks]
-    assert all(a > b for a, b in zip(peaks, peaks[1:], strict=False)), np.degrees(peaks)
+    assert all(a > b for a, b in itertools.pairwise(peaks)), np.degrees(peaks)
 
 
 def test_less_damping_is_less_stable(scenario):
     bs = (0.75e5, 1.5e5, 3e5, 6e5)
     peaks = [peak_rotation(scenario.run(scenario.model(b_rear=b, b_front=b))) for b in bs]
-    assert all(a > b for a, b in zip(peaks, peaks[1:], strict=False)), np.degrees(peaks)
+    assert all(a > b for a, b in itertools.pairwise(peaks)), np.degrees(peaks)
 
 
 def test_stiffness_matters_more_than_damping(scenario):
@@ -72,7 +74,9 @@ def test_rigid_contact_overestimates_stability(scenario):
 
 
 def test_slight_pitch_when_the_implement_starts_moving(scenario):
-    """'At t ≈ 5 s, at which the implement starts moving, the base experiences a slight pitch
+    """The base pitches slightly when the implement starts moving.
+
+    'At t ≈ 5 s, at which the implement starts moving, the base experiences a slight pitch
     motion ... due to the coupled dynamics.'
     """
     res = scenario.run()

@@ -1,6 +1,9 @@
-"""Horizon rollouts: the adaptive rollout agrees with a fine fixed-step run of the machine,
-the batched parallel call is the serial kernel, bit for bit, and the monitor's shortcuts (one
-rollout for both branches at neutral spools) change no result."""
+"""Horizon rollouts.
+
+The adaptive rollout agrees with a fine fixed-step run of the machine, the batched parallel
+call is the serial kernel, bit for bit, and the monitor's shortcuts (one rollout for both
+branches at neutral spools) change no result.
+"""
 
 from __future__ import annotations
 
@@ -36,8 +39,11 @@ def _jobs(scen, model, res) -> list[Rollout]:
 
 
 def _fine_run_scores(model, q, qd, h, phase, u, horizon):
-    """Min margin, rear and front lift-off times and peak pitch of the machine run forward by
-    the fixed-step RK4 integrator at 0.25 ms, scored every 0.25 ms."""
+    """Min margin, rear and front lift-off times and peak pitch of a fine fixed-step run.
+
+    The machine is run forward by the fixed-step RK4 integrator at 0.25 ms, scored every
+    0.25 ms.
+    """
     drive = Drive("valves", np.array([0.0, horizon + 1.0]), np.array([u, u], dtype=float))
     y0 = np.concatenate([q, qd, h])
     res = simulate(model, drive, horizon, y0=y0, phase0=phase, dt=2.5e-4, record_dt=2.5e-4)
@@ -58,9 +64,11 @@ def _scenario_states(name: str, every_s: float):
 
 
 def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
-    """Along the tip-over, braking, backward-tip (the stiffest chambers) and creep scenarios,
-    both branches: the adaptive rollout's scores match a 0.25 ms RK4 run of the same machine,
-    scored by separate code, while the machine has not fallen."""
+    """The adaptive rollout's scores match a 0.25 ms RK4 run of the same machine.
+
+    Along the tip-over, braking, backward-tip (the stiffest chambers) and creep scenarios,
+    both branches, scored by separate code, while the machine has not fallen.
+    """
     compared = lifted = 0
     for name in ("pick_and_place", "braking_stop", "backward_tip", "creep_to_limit"):
         for model, q, qd, h, phase, u in _scenario_states(name, 1.5):
@@ -93,8 +101,10 @@ def test_batched_rollouts_equal_the_serial_kernel_bit_for_bit(run):
 
 
 def test_neutral_spools_one_rollout_gives_what_two_give(run):
-    """At neutral spools the monitor rolls out once for both branches; the prediction is the
-    one of two separate rollouts."""
+    """At neutral spools the monitor rolls out once for both branches.
+
+    The prediction is the one of two separate rollouts.
+    """
     model = run[1]
     mon = Monitor(model)
     q = model.static_equilibrium(0.9, -2.2)

@@ -13,12 +13,15 @@ from tipover_core.model import LogLoaderModel
 
 
 def hand_com(pitch: float, q4: float, q5: float, payload: float, y_rear: float):
-    """Mass centre and front-edge x by hand from Tables I–II (docs/conventions.md), with the
-    rear edge A at (0, y_rear) and the base pitched by ``pitch`` (nose up positive).
+    """Mass centre and front-edge x by hand from Tables I–II (docs/conventions.md).
+
+    The rear edge A is at (0, y_rear) and the base pitched by ``pitch`` (nose up positive).
     """
 
     def rot(a, v):
-        return np.array([math.cos(a) * v[0] - math.sin(a) * v[1], math.sin(a) * v[0] + math.cos(a) * v[1]])
+        return np.array(
+            [math.cos(a) * v[0] - math.sin(a) * v[1], math.sin(a) * v[0] + math.cos(a) * v[1]]
+        )
 
     A = np.array([0.0, y_rear])
     pivot = A + rot(pitch, (4.0, 1.5))
@@ -36,7 +39,9 @@ def hand_com(pitch: float, q4: float, q5: float, payload: float, y_rear: float):
     return com, front_x, masses.sum()
 
 
-@pytest.mark.parametrize("q4,q5", [(0.9, -2.2), (0.6, -1.8), (0.3, -1.0), (0.0, -0.6), (-0.4, -0.5)])
+@pytest.mark.parametrize(
+    "q4,q5", [(0.9, -2.2), (0.6, -1.8), (0.3, -1.0), (0.0, -0.6), (-0.4, -0.5)]
+)
 def test_static_equilibrium_matches_hand_balance(q4, q5):
     model = LogLoaderModel()
     s = model.params.suspension

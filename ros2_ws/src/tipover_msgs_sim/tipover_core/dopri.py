@@ -42,16 +42,19 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 
 @njit
 def new_dp5_workspace():
-    """Stage arrays for :func:`dp5_attempt`: ``k1 … k7`` and a stage state (separate arrays,
-    see :func:`tipover_core.integrator.new_workspace`)."""
+    """Stage arrays for :func:`dp5_attempt`: ``k1 … k7`` and a stage state.
+
+    They are separate arrays, see :func:`tipover_core.integrator.new_workspace`.
+    """
     return (np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
             np.zeros(NY), np.zeros(NY))  # fmt: skip
 
 
 @njit
 def dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol):
-    """Try one step of ``h`` [s] from ``(t, y)`` (valve drive, compliant base); the result goes
-    to ``yn`` and the error norm is returned (accept when ≤ 1).
+    """Try one step of ``h`` [s] from ``(t, y)`` (valve drive, compliant base).
+
+    The result goes to ``yn`` and the error norm is returned (accept when ≤ 1).
 
     ``ks[0]`` must hold the derivative at ``(t, y)``; on return ``ks[6]`` holds the derivative
     at ``(t + h, yn)``, the next step's first stage (first same as last). ``ws`` is the
@@ -91,9 +94,11 @@ def dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol)
 
 @njit
 def next_step(h, err, accepted, max_step):
-    """The step [s] to try after a step of ``h`` with error norm ``err``: the fifth-root law
-    with a safety factor, growth at most 5× (none after a rejection), shrinking at most 5×,
-    never above ``max_step``."""
+    """The step [s] to try after a step of ``h`` with error norm ``err``.
+
+    The fifth-root law with a safety factor: growth at most 5× (none after a rejection),
+    shrinking at most 5×, never above ``max_step``.
+    """
     factor = _MAX_FACTOR if err == 0.0 else _SAFETY * err**-0.2
     factor = min(_MAX_FACTOR if accepted else 1.0, max(_MIN_FACTOR, factor))
     return min(max_step, h * factor)

@@ -59,8 +59,10 @@ def estimate_hydraulics(
     mp: np.ndarray, hp: np.ndarray, q: np.ndarray, phase: int,
     effort: tuple[float, float] | None, spool: tuple[float, float], back_pressure: float,
 ) -> np.ndarray:  # fmt: skip
-    """Hydraulic state (NH,) that delivers the measured joint efforts [N·m] (or, without them,
-    the torques that hold the arm against gravity), with the spools at ``spool``.
+    """Hydraulic state (NH,) that delivers the measured joint efforts [N·m].
+
+    Without the efforts, it delivers the torques that hold the arm against gravity; in both
+    cases the spools are at ``spool``.
 
     The chambers are set as for holding still; while the arm moves the real pressures differ
     by the metering losses, which the rollout settles within a few steps. An effort beyond

@@ -108,8 +108,10 @@ def monitor_simulation(monitor: Monitor, result: SimResult, valves=None, *,
 
 @dataclass(frozen=True)
 class Summary:
-    """Figures of one evaluated run (times in s, ``inf`` when the event did not happen,
-    leads ``nan`` when there is no event to lead).
+    """Figures of one evaluated run.
+
+    Times are in s, ``inf`` when the event did not happen; leads are ``nan`` when there is no
+    event to lead.
 
     A lead is the event's time minus the first alert at that level or above: positive means
     the alert came first.
@@ -138,8 +140,10 @@ class Summary:
 
 
 def no_return_time(model: LogLoaderModel, result: SimResult) -> float:
-    """First time the total mass centre is beyond the pivot edge while the other edge is off
-    the ground, or the run fell [s]; ``inf`` if never.
+    """First time [s] past the point of no return; ``inf`` if never.
+
+    That is the first time the total mass centre is beyond the pivot edge while the other
+    edge is off the ground, or the run fell.
     """
     x0 = result.meta.get("x0", 0.0)
     for i in range(result.t.size):

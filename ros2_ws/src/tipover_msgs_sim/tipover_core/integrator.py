@@ -154,9 +154,10 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
 
 @njit
 def deriv_once(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux):
-    """:func:`deriv` for a call from Python (a scipy right-hand side, a snapshot): it makes
-    its own work arrays, since handing the workspace tuple over from Python would unbox its
-    19 arrays on every call.
+    """:func:`deriv` for a call from Python (a scipy right-hand side, a snapshot).
+
+    It makes its own work arrays, since handing the workspace tuple over from Python would
+    unbox its 19 arrays on every call.
     """
     deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, new_workspace())
 

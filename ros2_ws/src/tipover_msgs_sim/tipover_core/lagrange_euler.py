@@ -40,7 +40,9 @@ def dh_transform(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
     )
 
 
-def pseudo_inertia(mass: float, com: Sequence[float], second_moments: Sequence[float]) -> np.ndarray:
+def pseudo_inertia(
+    mass: float, com: Sequence[float], second_moments: Sequence[float]
+) -> np.ndarray:
     """Pseudo-inertia ``J = [[Σ + m r rᵀ, m r], [m rᵀ, m]]`` in the link frame (4×4).
 
     Args:
@@ -129,8 +131,10 @@ class Chain:
         return deltas
 
     def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return ``(M, C, G)`` at ``(q, q̇)``: mass matrix (n×n), Coriolis and centripetal
-        vector (n,) and gravity vector (n,), SI units of the joint variables.
+        """Return ``(M, C, G)`` at ``(q, q̇)``.
+
+        ``M`` is the mass matrix (n×n), ``C`` the Coriolis and centripetal vector (n,) and
+        ``G`` the gravity vector (n,), in SI units of the joint variables.
         """
         n = self.n
         T = self.frames(q)

@@ -54,6 +54,7 @@ class LogLoaderModel:
     """
 
     def __init__(self, params: MachineParams | str | Path | None = None, **overrides: Any):
+        """Build the model; see the class docstring for the arguments."""
         if params is None or isinstance(params, (str, Path)):
             params = load_params(params)
         if overrides:
@@ -148,7 +149,8 @@ class LogLoaderModel:
         """q̈ of eq. (3) with the pivot edge held horizontally (q̈1 = 0), length 5.
 
         Args:
-            q, qd: state, shape (5,).
+            q: state, shape (5,) [m, m, rad, rad, rad] (:mod:`tipover_core.frames`).
+            qd: state rates q̇, shape (5,) [m/s, m/s, rad/s, rad/s, rad/s].
             tau: generalized forces (5,); the actuators act on q4, q5 [N·m]; a force on q1
                 is taken up by the pivot's friction.
             phase: 1 or 2.
@@ -203,8 +205,9 @@ class LogLoaderModel:
     def bodies(
         self, q: Any, qd: Any, qdd: Any, phase: int
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Mass centres of base, boom, stick, payload: ``(pos (4,2) [m], acc (4,2) [m/s²],
-        alpha (4,) [rad/s²])`` in W.
+        """Mass centres of base, boom, stick, payload in W.
+
+        Returns ``(pos (4,2) [m], acc (4,2) [m/s²], alpha (4,) [rad/s²])``.
         """
         q, qd, qdd = self._vec("q", q), self._vec("qd", qd), self._vec("qdd", qdd)
         pos, acc, alpha = np.empty((4, 2)), np.empty((4, 2)), np.empty(4)
@@ -260,8 +263,9 @@ class LogLoaderModel:
         return np.array([0.0, z[0], z[1], q4, q5])
 
     def point_of_no_return(self, q: Any, phase: int) -> bool:
-        """True when the total mass centre is horizontally beyond the pivot edge (phase 2:
-        ahead of the front edge; phase 1 with the front lifted: behind the rear edge).
+        """True when the total mass centre is horizontally beyond the pivot edge.
+
+        Phase 2: ahead of the front edge; phase 1 with the front lifted: behind the rear edge.
         """
         c = self.com(q, phase)
         e = self.edges(q, phase)

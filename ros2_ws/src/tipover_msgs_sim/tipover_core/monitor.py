@@ -164,9 +164,10 @@ class MonitorConfig:
 
 
 class InputStamps(NamedTuple):
-    """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet), valid or
-    not: base pitch, boom valve command, stick valve command; and the stamp of the first joint
-    state it took (the payload estimate remembers every one since).
+    """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet).
+
+    The inputs, valid or not: base pitch, boom valve command, stick valve command; and the
+    stamp of the first joint state it took (the payload estimate remembers every one since).
     """
 
     pitch: float = -math.inf
@@ -244,10 +245,12 @@ class Monitor:
     """
 
     def __init__(self, model: LogLoaderModel, config: MonitorConfig | None = None) -> None:
+        """Build the monitor; see the class docstring for the arguments."""
         self.config = config or MonitorConfig()
         self.model = model
-        self.predictor = Predictor(model.hp, self.config.horizon, self.config.max_step,
-                                   self.config.rtol)
+        self.predictor = Predictor(
+            model.hp, self.config.horizon, self.config.max_step, self.config.rtol
+        )
         self.alerts = AlertStateMachine(self.config.thresholds)
         self.payload = PayloadEstimator(model, prior_mass=self.config.payload)
         self._full_speed = function_speeds(model.hp, 0.3, -1.3)
@@ -268,8 +271,9 @@ class Monitor:
         self._band: dict[tuple[str, int], BranchResult] = {}
 
     def warm_up(self) -> None:
-        """Compile (or load from the cache) every kernel with throw-away cycles on a copy, so
-        that the first real cycle is as fast as the others.
+        """Compile (or load from the cache) every kernel with throw-away cycles on a copy.
+
+        This makes the first real cycle as fast as the others.
         """
         twin = Monitor(self.model, self.config)
         q = self.model.static_equilibrium(0.5, -1.5)
@@ -407,10 +411,12 @@ class Monitor:
         return ""
 
     def _pitch_at(self, stamp: float) -> tuple[float, float, float]:
-        """Base pitch at ``stamp``: the latest sample stamped at least ``PITCH_GUARD`` before
-        it, carried forward by its rate (else the oldest kept). An IMU sample stamped like
-        the joint state may arrive just after it; skipping it by rule makes a live node and
-        a replay choose the same sample, and the rate makes up the few ms.
+        """Base pitch at ``stamp``.
+
+        It is the latest sample stamped at least ``PITCH_GUARD`` before it, carried forward by
+        its rate (else the oldest kept). An IMU sample stamped like the joint state may arrive
+        just after it; skipping it by rule makes a live node and a replay choose the same
+        sample, and the rate makes up the few ms.
         """
         for t, pitch, rate in reversed(self._pitch_history):
             if t <= stamp - PITCH_GUARD:
@@ -418,11 +424,12 @@ class Monitor:
         return self._pitch_history[0]
 
     def _hold_commands(self, now: float, qd: np.ndarray) -> tuple[float, float]:
-        """Valve commands in force at ``now``: per function the latest stamped at least
-        ``VALVE_DELAY`` before it (a command published with the joint state it answers may
-        arrive just after it; fixing the rule by stamps makes a replay choose the same), or
-        neutral when that one is older than the deadman. Without any valve input: inferred
-        from the joint speeds.
+        """Valve commands in force at ``now``.
+
+        Per function, the latest stamped at least ``VALVE_DELAY`` before it (a command
+        published with the joint state it answers may arrive just after it; fixing the rule by
+        stamps makes a replay choose the same), or neutral when that one is older than the
+        deadman. Without any valve input: inferred from the joint speeds.
         """
         if not any(self._valves):
             return spool_from_velocity(self._full_speed, float(qd[0]), float(qd[1]))
@@ -434,8 +441,9 @@ class Monitor:
         return out[0], out[1]
 
     def _parameters(self) -> tuple[float, float, dict[str, np.ndarray]]:
-        """Payload in use [kg], its std [kg] (0 when given), and the packed parameters of the
-        nominal model and of each hypothesis.
+        """Payload in use [kg], its std [kg] (0 when given), and the packed parameters.
+
+        The packed parameters are those of the nominal model and of each hypothesis.
         """
         c = self.config
         if c.payload is not None:
@@ -461,8 +469,10 @@ class Monitor:
         return mass, std, {"nominal": nominal, "heavy": heavy, "light": light, "soft": soft}
 
     def _update_payload(self) -> None:
-        """Feed the joint states since the last cycle to the payload estimate, each with the
-        base pitch at its stamp (done at the cycle so that its inputs are the cycle's).
+        """Feed the joint states since the last cycle to the payload estimate.
+
+        Each goes with the base pitch at its stamp (done at the cycle so that its inputs are
+        the cycle's).
         """
         while self._efforts:
             stamp, q, qd, eff = self._efforts.popleft()
@@ -476,9 +486,11 @@ class Monitor:
         return self.finish(plan, self.predictor.rollouts(plan.rollouts))
 
     def plan(self, now: float) -> CyclePlan:
-        """A cycle at ``now`` [s] up to its rollouts: estimation, current margins, and the
-        rollouts to run (nominal hold and stop branches, and a hypothesis when its turn comes).
-        Pass it with the rollouts' results to :meth:`finish`, plans in the order made.
+        """A cycle at ``now`` [s] up to its rollouts.
+
+        That is estimation, current margins, and the rollouts to run (nominal hold and stop
+        branches, and a hypothesis when its turn comes). Pass it with the rollouts' results to
+        :meth:`finish`, plans in the order made.
         """
         t0 = time.perf_counter()
         inputs = self.input_stamps
@@ -556,7 +568,8 @@ class Monitor:
         )  # fmt: skip
 
     def _current(self, mp: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                 phase: int) -> tuple[Margins, tuple[float, float], tuple[float, float]]:  # fmt: skip
+                 phase: int) -> tuple[Margins, tuple[float, float],
+                                      tuple[float, float]]:  # fmt: skip
         """Current margins, edge forces (rear, front) [N] and edge heights [m]."""
         pos, acc, alpha = np.empty((4, 2)), np.empty((4, 2)), np.empty(4)
         body_state(mp, q, qd, qdd, phase, pos, acc, alpha)

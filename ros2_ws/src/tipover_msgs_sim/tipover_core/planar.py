@@ -204,8 +204,10 @@ def forward_dynamics_into(mp, q, qd, tau, phase, M, h, tau_s, edges, qdd):
 
 @njit
 def body_state(mp, q, qd, qdd, phase, pos, acc, alpha):
-    """Mass-centre positions ``pos`` (4,2) [m, W], accelerations ``acc`` (4,2) [m/s²] and
-    angular accelerations ``alpha`` (4,) [rad/s²] of base, boom, stick and payload.
+    """Mass-centre states of base, boom, stick and payload.
+
+    Fills the mass-centre positions ``pos`` (4,2) [m, W], accelerations ``acc`` (4,2) [m/s²]
+    and angular accelerations ``alpha`` (4,) [rad/s²].
     """
     om3, om4 = qd[2], qd[2] + qd[3]
     om5 = om4 + qd[4]

@@ -106,6 +106,7 @@ class Predictor:
 
     def __init__(self, hp: np.ndarray, horizon: float = 3.0, max_step: float = 0.05,
                  rtol: float = 1e-6, max_pitch: float = 1.0) -> None:  # fmt: skip
+        """Build the predictor; see the class docstring for the arguments."""
         self.hp = hp
         self.horizon = horizon
         self.max_step = max_step
@@ -187,13 +188,15 @@ def spread(values: list[float]) -> float:
 
 
 def spool_from_velocity(full_speed: np.ndarray, qd4: float, qd5: float) -> tuple[float, float]:
-    """The spool openings that would give the measured joint speeds (when no valve topic is
-    available): ``u = q̇ / q̇(u = ±1)``, clipped to [-1, 1].
+    """The spool openings that would give the measured joint speeds.
+
+    Used when no valve topic is available: ``u = q̇ / q̇(u = ±1)``, clipped to [-1, 1].
 
     Args:
         full_speed: (2, 2) joint speeds at full spool [rad/s], rows boom/stick, columns u=+1/-1
             (``tipover_core.hydraulics.function_speeds``).
-        qd4, qd5: measured joint rates [rad/s].
+        qd4: measured boom joint rate [rad/s].
+        qd5: measured stick joint rate [rad/s].
     """
     out = []
     for j, v in enumerate((qd4, qd5)):

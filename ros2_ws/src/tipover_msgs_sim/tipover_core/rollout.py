@@ -73,15 +73,22 @@ def moment_fractions(mp, q, phase, pos, edges, zero, acc, alpha):
             res_r += m[b] * (x - xa)
     ff = mom_f / res_f if res_f > 0.0 else (0.0 if mom_f == 0.0 else -math.inf)
     fr = mom_r / res_r if res_r > 0.0 else (0.0 if mom_r == 0.0 else -math.inf)
-    return ff, fr, (m[0] * pos[0, 0] + m[1] * pos[1, 0] + m[2] * pos[2, 0] + m[3] * pos[3, 0]) / (
-        m[0] + m[1] + m[2] + m[3]
-    ), xa, xb
+    return (
+        ff,
+        fr,
+        (m[0] * pos[0, 0] + m[1] * pos[1, 0] + m[2] * pos[2, 0] + m[3] * pos[3, 0])
+        / (m[0] + m[1] + m[2] + m[3]),
+        xa,
+        xb,
+    )
 
 
 @njit
 def _crossing(t, h, g0, g1):
-    """Time in the step ``[t, t + h]`` at which ``g`` (linear in between) rises through 0; the
-    step's end if it did not (``g0 = -inf``: no previous step)."""
+    """Time in the step ``[t, t + h]`` at which ``g`` (linear in between) rises through 0.
+
+    The step's end if it did not (``g0 = -inf``: no previous step).
+    """
     if g0 < 0.0 <= g1 and not math.isinf(g0):
         return t + h * g0 / (g0 - g1)
     return t + h
@@ -89,11 +96,12 @@ def _crossing(t, h, g0, g1):
 
 @njit
 def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, out):
-    """Run the machine from ``y0`` (16,) in ``phase0`` for ``horizon`` [s] with valve commands
-    ``u`` (2,) held, in adaptive Dormand–Prince steps of at most ``max_step`` [s] (relative
-    tolerance ``rtol``, :mod:`tipover_core.dopri`), scoring every step into ``out``
-    (:data:`N_RESULT`,). Lift-off and no-return times are interpolated within the step in
-    which they occur. ``y0`` is not modified.
+    """Run the machine from ``y0`` (16,) in ``phase0`` for ``horizon`` [s], scoring it.
+
+    The valve commands ``u`` (2,) are held, in adaptive Dormand–Prince steps of at most
+    ``max_step`` [s] (relative tolerance ``rtol``, :mod:`tipover_core.dopri`), scoring every
+    step into ``out`` (:data:`N_RESULT`,). Lift-off and no-return times are interpolated
+    within the step in which they occur. ``y0`` is not modified.
     """
     y = y0.copy()
     yn = np.empty_like(y)
@@ -186,10 +194,11 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
 
 @njit_parallel
 def rollout_batch(mps, hp, y0s, phases, us, horizon, max_step, rtol, max_pitch, outs):
-    """Independent rollouts ``j`` of :func:`rollout_kernel` (mechanical parameters ``mps[j]``,
-    start ``y0s[j]`` in ``phases[j]``, commands ``us[j]``) spread over the cores; results in
-    ``outs[j]``. Each rollout's arithmetic is that of the serial kernel, so the results are
-    the same bits whatever the number of threads.
+    """Independent rollouts ``j`` of :func:`rollout_kernel` spread over the cores.
+
+    Rollout ``j`` has mechanical parameters ``mps[j]``, start ``y0s[j]`` in ``phases[j]``,
+    commands ``us[j]``; results in ``outs[j]``. Each rollout's arithmetic is that of the
+    serial kernel, so the results are the same bits whatever the number of threads.
     """
     for j in numba.prange(y0s.shape[0]):
         rollout_kernel(mps[j], hp, y0s[j], phases[j], us[j], horizon, max_step, rtol,

@@ -132,8 +132,9 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
 
 
 def machine_with(sections: dict[str, Any] | None) -> MachineParams:
-    """The bundled machine with some YAML sections replaced key by key (nested mappings
-    merge, other values replace).
+    """The bundled machine with some YAML sections replaced key by key.
+
+    Nested mappings merge, other values replace.
     """
     data = yaml.safe_load(
         resources.files("tipover_core.data").joinpath("log_loader.yaml").read_text()

@@ -63,6 +63,7 @@ class Drive:
     v: np.ndarray
 
     def __post_init__(self) -> None:
+        """Check the knots and values and store them as contiguous float arrays."""
         t = np.ascontiguousarray(self.t, dtype=float)
         v = np.ascontiguousarray(self.v, dtype=float).reshape(-1, 2)
         if t.ndim != 1 or t.size < 2 or v.shape[0] != t.size:
@@ -171,9 +172,11 @@ def simulate(
         model: the machine.
         drive: the arm input.
         t_end: end time [s] (the run starts at 0).
-        q4, q5: initial arm pose [rad] when ``y0`` is not given (default: the first knot of a
+        q4: initial boom angle [rad] when ``y0`` is not given (default: the first knot of a
             prescribed drive, else the scenario's start pose).
-        y0, phase0: explicit initial state (16,) and phase.
+        q5: initial stick angle [rad], likewise.
+        y0: explicit initial state (16,).
+        phase0: phase of ``y0``.
         contact: ``"compliant"`` (the paper) or ``"rigid"`` (its reference [1]).
         method: ``"rk4"`` (fixed step ``dt``) or ``"reference"`` (adaptive, events).
         dt: RK4 step [s].
@@ -199,8 +202,9 @@ def simulate(
     if method == "rk4":
         return _run_rk4(model, drive, t_end, y, phase, cc, contact, dt, record_dt, max_pitch)
     if method == "reference":
-        return _run_reference(model, drive, t_end, y, phase, cc, contact, record_dt, strict,
-                              max_pitch)
+        return _run_reference(
+            model, drive, t_end, y, phase, cc, contact, record_dt, strict, max_pitch
+        )
     raise StateError("method", "'rk4' or 'reference'", method)
 
 

@@ -96,6 +96,7 @@ class MachineStepper:
         dt: float = 1e-3,
         max_pitch: float = 1.0,
     ) -> None:
+        """Build the stepper; see the class docstring for the arguments."""
         if not (math.isfinite(dt) and 1e-5 <= dt <= 5e-3):
             raise StateError("dt", "a step in [1e-5, 5e-3] s", dt)
         if contact not in ("compliant", "rigid"):

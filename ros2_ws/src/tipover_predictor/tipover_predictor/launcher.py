@@ -1,5 +1,6 @@
-"""``tipover run``: the whole loop — simulator, predictor, scenario player and, with
-``--record BAG``, the recorder — from one command.
+"""``tipover run``: the whole loop from one command.
+
+It runs the simulator, predictor, scenario player and, with ``--record BAG``, the recorder.
 
 The nodes run as separate processes on one DDS domain (``--domain-id``; by default this
 launcher's own, derived from its pid so that two runs on a machine do not cross-talk) with
@@ -60,10 +61,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulated seconds per wall second; other than 1 runs on /clock",
     )
     parser.add_argument("--loop", action="store_true", help="repeat the scenario until Ctrl-C")
-    parser.add_argument("--contact", choices=("compliant", "rigid"), default="compliant",
-                        help="ground contact of the simulated machine (default: %(default)s)")
-    parser.add_argument("--record", metavar="BAG", default="",
-                        help="also record every project topic into this new bag directory")
+    parser.add_argument(
+        "--contact",
+        choices=("compliant", "rigid"),
+        default="compliant",
+        help="ground contact of the simulated machine (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--record",
+        metavar="BAG",
+        default="",
+        help="also record every project topic into this new bag directory",
+    )
     parser.add_argument(
         "--status-period",
         type=float,

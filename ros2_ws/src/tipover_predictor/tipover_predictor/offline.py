@@ -33,8 +33,10 @@ def settling_time(res: SimResult, tol: float = math.radians(0.1)) -> float:
 
 
 def friction_demand(res: SimResult) -> float:
-    """Largest ratio of the pivot's friction to its normal force [1], over the samples whose
-    normal force is at least 10 % of the machine's weight (the ratio is meaningless near 0).
+    """Largest ratio of the pivot's friction to its normal force [1].
+
+    Taken over the samples whose normal force is at least 10 % of the machine's weight (the
+    ratio is meaningless near 0).
     """
     pivot_force = np.where(res.phase == 2, res.edge_forces[:, 1], res.edge_forces[:, 0])
     pivot_force = np.where(res.phase == 0, res.edge_forces.sum(axis=1), pivot_force)
@@ -57,8 +59,9 @@ def plot(res: SimResult, rigid: SimResult | None, timeline, path: Path, title: s
             on = lv == level
             edges = np.diff(np.concatenate([[0], on.astype(int), [0]]))
             for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0], strict=True):
-                ax.axvspan(timeline.t[a], timeline.t[min(b, lv.size - 1)], color=colour, lw=0,
-                           alpha=0.6)
+                ax.axvspan(
+                    timeline.t[a], timeline.t[min(b, lv.size - 1)], color=colour, lw=0, alpha=0.6
+                )
         ax.grid(alpha=0.3)
     rotation = -np.degrees(res.pitch)
     axes[0].plot(res.t, rotation, color="C0", label="compliant base (this model)")
@@ -123,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
                         "y_front_m", "f_rear_n", "f_front_n", "friction_n"])  # fmt: skip
             for i in range(res.t.size):
                 w.writerow([f"{res.t[i]:.3f}", int(res.phase[i]), *res.q[i, 1:],
-                            *res.edge_heights[i], *res.edge_forces[i], res.friction[i]])  # fmt: skip
+                            *res.edge_heights[i], *res.edge_forces[i],
+                            res.friction[i]])  # fmt: skip
         print(f"time series: {args.csv}")
     return 0
 

@@ -1,5 +1,6 @@
-"""Prediction-quality benchmark: does the monitor warn early, rarely cry wolf, and keep doing
-so when its model is wrong? (issue 5)
+"""Prediction-quality benchmark of the monitor (issue 5).
+
+Does the monitor warn early, rarely cry wolf, and keep doing so when its model is wrong?
 
     python -m tipover_predictor.quality            # full table (a few minutes on 2 cores)
     python -m tipover_predictor.quality --quick    # nominal variant only

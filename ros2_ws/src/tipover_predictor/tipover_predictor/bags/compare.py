@@ -47,8 +47,9 @@ class Comparison:
 
 
 def fields_equal(a: Any, b: Any) -> bool:
-    """``a`` (rosbags) equals ``b`` (rclpy) exactly, nested messages field by field (NaN equal
-    to NaN; ``cycle_time`` aside).
+    """``a`` (rosbags) equals ``b`` (rclpy) exactly, nested messages field by field.
+
+    NaN equals NaN; ``cycle_time`` is set aside.
     """
     if hasattr(a, "__dataclass_fields__"):
         return all(fields_equal(getattr(a, f), getattr(b, f)) for f in a.__dataclass_fields__

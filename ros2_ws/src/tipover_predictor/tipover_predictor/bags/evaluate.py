@@ -262,7 +262,7 @@ class OfflinePredictor:
         cycles, k = [], 0
         for log_ns, t, plan in self._pending:
             n = len(plan.rollouts)
-            out = self.monitor.finish(plan, results[k:k + n])
+            out = self.monitor.finish(plan, results[k : k + n])
             k += n
             out = dataclasses.replace(out, cycle_time=0.0)  # wall time is not reproducible
             alert = out.changed or t - self._last_alert >= self.settings.alert_heartbeat_s
@@ -277,8 +277,9 @@ class OfflinePredictor:
         self._held[topic].append((convert.stamp_to_ns(msg.header.stamp), log_ns, msg))
 
     def _release(self, limits: tuple[int, int, int] | None, log_ns: int) -> None:
-        """Hand over the held messages up to the recorded stamps or, without them, those
-        logged up to ``log_ns``.
+        """Hand over the held messages up to the recorded stamps.
+
+        Without recorded stamps, those logged up to ``log_ns``.
         """
         for i, topic in enumerate(self.topics[1:]):
             held = self._held[topic]
@@ -287,8 +288,10 @@ class OfflinePredictor:
                 self._take(topic, held.popleft()[2])
 
     def _complete(self, limits: tuple[int, int, int]) -> bool:
-        """Whether the monitor now has the newest inputs the node had (none missing from the
-        bag, e.g. by a recorder that discovered a publisher later than the node).
+        """Whether the monitor now has the newest inputs the node had.
+
+        That is, none missing from the bag, e.g. by a recorder that discovered a publisher
+        later than the node.
         """
         have = (round(t * 1e9) if math.isfinite(t) else 0 for t in self.monitor.input_stamps)
         return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits[:3], strict=False))
@@ -307,8 +310,9 @@ class OfflinePredictor:
             self._reject(topic, err)
 
     def feed(self, topic: str, log_ns: int, msg: Any) -> list[Cycle]:
-        """Hand over one message; returns the cycles finished by it (with ``batch`` 1: those
-        it triggers, 0, 1, or timer cycles).
+        """Hand over one message; returns the cycles finished by it.
+
+        With ``batch`` 1: those it triggers, 0, 1, or timer cycles.
         """
         m = self.monitor
         if topic != JOINT_TOPIC:
@@ -338,8 +342,10 @@ class OfflinePredictor:
         return self._cycle(log_ns, fields[0], fields[0])
 
     def _node_had(self, msg: Any) -> bool:
-        """With recorded inputs: whether to take this joint state (the node had it), i.e. not
-        one from before the node's first; notes a bag that starts after the node's first.
+        """With recorded inputs: whether to take this joint state (the node had it).
+
+        That is, not one from before the node's first; notes a bag that starts after the
+        node's first.
         """
         stamp = convert.stamp_to_ns(msg.header.stamp)
         if stamp < self._first_joint_ns - _STAMP_SLACK_NS:

@@ -110,8 +110,10 @@ class PlayerNode(Node):
         return list(self._pubs)
 
     def wait_for_delivery(self, timeout_s: float) -> None:
-        """Before exiting: let reliable subscribers acknowledge the last messages (a
-        publisher that is gone cannot resend what was lost on the way)."""
+        """Before exiting: let reliable subscribers acknowledge the last messages.
+
+        A publisher that is gone cannot resend what was lost on the way.
+        """
         for pub in self._pubs.values():
             pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
