@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tipover_core.dopri import MIN_STEP
 from tipover_core.estimate import estimate_hydraulics
 from tipover_core.monitor import Monitor
 from tipover_core.params import MP
@@ -87,6 +88,18 @@ def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
                     lifted += 1
                     assert r.lifted_edge == (1 if t_rear <= t_front else 2)
     assert compared >= 40 and lifted >= 5, (compared, lifted)
+
+
+def test_a_rollout_from_a_non_finite_state_ends_within_its_step_budget(run):
+    """The step floor bounds a rollout's cost and ends it even when the state is NaN (without
+    the floor the error norm is NaN, every step is rejected and the rollout never ends)."""
+    _, model, res = run
+    pred = Predictor(model.hp)
+    qd = res.qd[400].copy()
+    qd[3] = np.nan
+    r = pred.branch(model.mp, res.q[400], qd, res.h[400], int(res.phase[400]), (0.5, 0.5))
+    assert r.steps == round(pred.horizon / MIN_STEP)  # every step at the floor
+    assert not r.min_margin > 0.0  # and it never reads as safe
 
 
 def test_batched_rollouts_equal_the_serial_kernel_bit_for_bit(run):

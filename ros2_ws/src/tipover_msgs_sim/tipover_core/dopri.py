@@ -39,6 +39,13 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 
+MIN_STEP = 2e-3
+"""Shortest step [s]; a step this short is accepted whatever its error estimate. It bounds a
+rollout's cost (at most ``horizon / MIN_STEP`` steps) for a real-time cycle, and the loop's
+termination even on a state that has gone non-finite. Dormand–Prince is stable at 2 ms down
+to real eigenvalues of about -1,650 1/s; the stiffest chamber mode of the scenarios is near
+-910 1/s, so the floor does not bind there."""
+
 
 @njit
 def new_dp5_workspace():
@@ -97,8 +104,15 @@ def next_step(h, err, accepted, max_step):
     """The step [s] to try after a step of ``h`` with error norm ``err``.
 
     The fifth-root law with a safety factor: growth at most 5× (none after a rejection),
-    shrinking at most 5×, never above ``max_step``.
+    shrinking at most 5× (fully for a non-finite error), kept within
+    ``[min(MIN_STEP, max_step), max_step]``.
     """
-    factor = _MAX_FACTOR if err == 0.0 else _SAFETY * err**-0.2
-    factor = min(_MAX_FACTOR if accepted else 1.0, max(_MIN_FACTOR, factor))
-    return min(max_step, h * factor)
+    if err == 0.0:
+        factor = _MAX_FACTOR
+    elif err < math.inf:
+        factor = min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * err**-0.2))
+    else:
+        factor = _MIN_FACTOR  # NaN or inf
+    if not accepted:
+        factor = min(1.0, factor)
+    return min(max_step, max(MIN_STEP, h * factor))

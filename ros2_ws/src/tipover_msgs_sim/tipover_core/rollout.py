@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from tipover_core._jit import njit, njit_parallel
-from tipover_core.dopri import dp5_attempt, new_dp5_workspace, next_step
+from tipover_core.dopri import MIN_STEP, dp5_attempt, new_dp5_workspace, next_step
 from tipover_core.integrator import (
     CONTACT_COMPLIANT,
     DRIVE_VALVES,
@@ -171,7 +171,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         while True:
             h = min(h, horizon - t)
             err = dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol)
-            if err <= 1.0:
+            if err <= 1.0 or h <= MIN_STEP:
                 break
             h = next_step(h, err, False, max_step)
         t_prev = t
