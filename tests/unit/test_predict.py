@@ -91,8 +91,10 @@ def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
 
 
 def test_a_rollout_from_a_non_finite_state_ends_within_its_step_budget(run):
-    """The step floor bounds a rollout's cost and ends it even when the state is NaN (without
-    the floor the error norm is NaN, every step is rejected and the rollout never ends)."""
+    """The step floor bounds a rollout's cost and ends it even when the state is NaN.
+
+    Without the floor the error norm is NaN, every step is rejected and the rollout never ends.
+    """
     _, model, res = run
     pred = Predictor(model.hp)
     qd = res.qd[400].copy()

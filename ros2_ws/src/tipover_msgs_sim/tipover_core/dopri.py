@@ -43,8 +43,9 @@ MIN_STEP = 2e-3
 """Shortest step [s]; a step this short is accepted whatever its error estimate. It bounds a
 rollout's cost (at most ``horizon / MIN_STEP`` steps) for a real-time cycle, and the loop's
 termination even on a state that has gone non-finite. Dormand–Prince is stable at 2 ms down
-to real eigenvalues of about -1,650 1/s; the stiffest chamber mode of the scenarios is near
--910 1/s, so the floor does not bind there."""
+to real eigenvalues of about -1,650 1/s, beyond the stiffest chamber mode of the scenarios
+(near -910 1/s); where the error control alone would go shorter, the rollouts still agree
+with a fine fixed-step run (``tests/unit/test_predict.py``)."""
 
 
 @njit
