@@ -13,6 +13,8 @@ tipover_simulator:
     deadman_s: 0.2            # [s] a spool whose last valid command is older returns to neutral
     publish_clock: false      # publish /clock (run the other nodes with use_sim_time:=true)
     time_scale: 1.0           # simulated seconds per wall second; other than 1 needs publish_clock
+    min_subscribers: 0        # subscribers of /joint_states and /base/imu before time starts (2: predictor and recorder)
+    wait_s: 10.0              # [s] then start with one
     # Overrides of the machine YAML (default: its values, or the scenario's payload):
     # payload_kg: 5000.0      # [kg] payload at the stick tip
     # k_rear: 3.5e6           # [N/m] rear-edge spring stiffness

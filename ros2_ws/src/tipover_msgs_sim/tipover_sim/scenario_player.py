@@ -23,6 +23,7 @@ from tipover_core.scenarios import load_scenario
 from tipover_msgs_sim.msg import ValveCommand
 from tipover_sim import convert, qos
 from tipover_sim.node_support import POSITIVE, declare, require, run_node
+from tipover_sim.subscriber_gate import SubscriberGate
 
 
 class ScenarioPlayer(Node):
@@ -36,14 +37,15 @@ class ScenarioPlayer(Node):
         self._scenario = load_scenario(name)
         self._loop = declare(self, "loop", False, "restart the script when it ends")
         rate_hz = declare(self, "rate_hz", 50.0, "command rate [Hz]")
-        self._min_subscribers = declare(
-            self, "min_subscribers", 1, "subscribers per topic to wait for before the script"
-        )
-        self._wait_s = declare(self, "wait_s", 10.0, "then start with one subscriber [s]")
-        self._waiting_since: float | None = None
         self._pubs = [
             self.create_publisher(ValveCommand, f"/valves/{f}", qos.VALVE) for f in FUNCTION_NAMES
         ]
+        self._gate = SubscriberGate(
+            self,
+            self._pubs,
+            declare(self, "min_subscribers", 1, "subscribers per topic before the script starts"),
+            declare(self, "wait_s", 10.0, "then start with one subscriber [s]"),
+        )
         self._start: float | None = None  # node-clock time of script time 0 [s]
         self.finished = Future()
         self.create_timer(1.0 / rate_hz, self._on_timer)
@@ -51,17 +53,8 @@ class ScenarioPlayer(Node):
     def _on_timer(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
         if self._start is None:
-            have = min(pub.get_subscription_count() for pub in self._pubs)
-            if have == 0:
+            if not self._gate.check(now):
                 return
-            self._waiting_since = self._waiting_since or now
-            if have < self._min_subscribers:
-                if now - self._waiting_since < self._wait_s:
-                    return
-                self.get_logger().warning(
-                    f"{have} of {self._min_subscribers} subscribers after {self._wait_s} s: "
-                    "starting anyway"
-                )
             self._start = now
             self.get_logger().info(f"playing {self._scenario.name} ({self._scenario.duration} s)")
         t = now - self._start

@@ -3,7 +3,9 @@
 Subscribes ``/valves/boom`` and ``/valves/stick`` (ValveCommand); publishes at ``rate_hz``
 (simulated time) ``/joint_states``, ``/base/state``, ``/base/imu``, ``/hydraulics/state`` and,
 with ``publish_clock``, ``/clock``. Simulated time follows the steady wall clock, scaled by
-``time_scale`` (which needs ``publish_clock``: other nodes then run on ``use_sim_time``).
+``time_scale`` (which needs ``publish_clock``: other nodes then run on ``use_sim_time``). It
+starts once ``/joint_states`` and ``/base/imu`` have ``min_subscribers`` subscribers each
+(default 0: at once; see :mod:`tipover_sim.subscriber_gate`).
 A function whose last valid command is older than ``deadman_s`` (simulated time) returns to 0.
 
 Run: ``python -m tipover_sim.simulator_node --ros-args -p scenario:=pick_and_place``.
@@ -27,6 +29,7 @@ from tipover_core.stepper import MachineStepper
 from tipover_msgs_sim.msg import BaseState, HydraulicState, ValveCommand
 from tipover_sim import convert, qos
 from tipover_sim.node_support import POSITIVE, declare, require, run_node
+from tipover_sim.subscriber_gate import SubscriberGate
 
 _SUSPENSION = ("k_rear", "k_front", "b_rear", "b_front", "natural_length")
 
@@ -83,6 +86,13 @@ class SimulatorNode(Node):
         self._pub_imu = self.create_publisher(Imu, "/base/imu", qos.STATE)
         self._pub_hydraulics = self.create_publisher(HydraulicState, "/hydraulics/state", qos.STATE)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
+        # simulated time starts once the predictor's inputs have their audience
+        self._gate = SubscriberGate(
+            self,
+            [self._pub_joints, self._pub_imu],
+            declare(self, "min_subscribers", 0, "subscribers of joint states and IMU to wait for"),
+            declare(self, "wait_s", 10.0, "then start with one subscriber [s]"),
+        )
         for i, function in enumerate(FUNCTION_NAMES):
             self.create_subscription(
                 ValveCommand,
@@ -117,6 +127,8 @@ class SimulatorNode(Node):
     def _on_timer(self) -> None:
         steady = self._steady.now().nanoseconds * 1e-9
         if self._start is None:
+            if not self._gate.check(steady):
+                return
             t0 = 0.0 if self._publish_clock else self.get_clock().now().nanoseconds * 1e-9
             self._start = (steady, t0)
         stepper = self._stepper

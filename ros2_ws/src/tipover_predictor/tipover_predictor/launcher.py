@@ -35,7 +35,6 @@ from tipover_sim import convert, qos
 
 _LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")
 _READY_TIMEOUT_S = 60.0  # wall time allowed for simulator and predictor to give valid margins
-_RECORDER_HEAD_START_S = 2.5  # wall time for the recorder's discovery before the nodes start
 _STOP_GRACE_S = 5.0  # wall time a node gets to exit after SIGINT before it is killed
 _PR_SET_PDEATHSIG = 1
 
@@ -190,14 +189,14 @@ def run(args: argparse.Namespace) -> int:
     player_argv = _node_argv(
         "tipover_sim.scenario_player", {**player, "min_subscribers": 2 if args.record else 1}
     )
+    if args.record:  # likewise for the machine's first states
+        simulator["min_subscribers"] = 2
     children = {}
     if args.record:
-        # first, so that it has discovered the topics before the first message is sent
         children["recorder"] = _start(
             _node_argv("tipover_predictor.bags.recorder_node", {"output": args.record, **clock}),
             env,
         )
-        time.sleep(_RECORDER_HEAD_START_S)
     children |= {
         "simulator": _start(_node_argv("tipover_sim.simulator_node", simulator), env),
         "predictor": _start(
