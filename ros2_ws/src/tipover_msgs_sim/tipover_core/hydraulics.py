@@ -68,9 +68,9 @@ from importlib import resources
 from typing import Any
 
 import numpy as np
-import yaml
 from scipy.optimize import brentq
 
+from tipover_core import yaml_io
 from tipover_core._jit import njit
 from tipover_core.cylinder_geometry import cosine_law_constants, length_and_arm
 from tipover_core.errors import ModelError, StateError
@@ -331,7 +331,7 @@ class HydraulicParams:
     def default(cls) -> HydraulicParams:
         """The bundled parameters, ``tipover_core/data/hydraulics.yaml``."""
         text = resources.files("tipover_core.data").joinpath("hydraulics.yaml").read_text()
-        return cls.from_dict(yaml.safe_load(text)["hydraulics"])
+        return cls.from_dict(yaml_io.safe_load(text)["hydraulics"])
 
     def to_array(self) -> np.ndarray:
         """Pack into the flat float64 array read by the compiled kernels (``HP_SIZE``,)."""

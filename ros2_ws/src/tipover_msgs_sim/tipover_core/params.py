@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from tipover_core import yaml_io
 from tipover_core.errors import ModelError
 
 
@@ -225,7 +226,7 @@ def load_params(path: str | Path | None = None) -> MachineParams:
             text = resources.files("tipover_core.data").joinpath("log_loader.yaml").read_text()
         else:
             text = Path(path).read_text()
-        data = yaml.safe_load(text)
+        data = yaml_io.safe_load(text)
     except (OSError, yaml.YAMLError) as err:
         where = path or "log_loader.yaml"
         raise ModelError(f"cannot read machine parameters {where}: {err}") from None
@@ -239,5 +240,5 @@ def _default_hydraulics_section() -> dict[str, Any]:
     res = resources.files("tipover_core.data").joinpath("hydraulics.yaml")
     if not res.is_file():
         return {}
-    data = yaml.safe_load(res.read_text()) or {}
+    data = yaml_io.safe_load(res.read_text()) or {}
     return dict(data.get("hydraulics", data))

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from tipover_core import yaml_io
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
 from tipover_core.params import MachineParams, params_from_dict
@@ -136,7 +137,7 @@ def machine_with(sections: dict[str, Any] | None) -> MachineParams:
 
     Nested mappings merge, other values replace.
     """
-    data = yaml.safe_load(
+    data = yaml_io.safe_load(
         resources.files("tipover_core.data").joinpath("log_loader.yaml").read_text()
     )
 
@@ -174,7 +175,7 @@ def load_scenario(name_or_path: str | Path = "pick_and_place") -> Scenario:
                     f"no scenario {name_or_path!r}; bundled: {', '.join(bundled_scenarios())}"
                 )
             text, source = res.read_text(), f"{name_or_path}.yaml"
-        data = yaml.safe_load(text)
+        data = yaml_io.safe_load(text)
     except (OSError, yaml.YAMLError) as err:
         raise ModelError(f"cannot read scenario {name_or_path}: {err}") from None
     if not isinstance(data, dict):

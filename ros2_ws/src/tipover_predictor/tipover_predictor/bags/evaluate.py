@@ -41,6 +41,7 @@ from typing import Any
 
 import yaml
 
+from tipover_core import yaml_io
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
@@ -112,7 +113,7 @@ class Settings:
             ModelError: unreadable file or invalid values.
         """
         try:
-            data = yaml.safe_load(Path(path).read_text()) or {}
+            data = yaml_io.safe_load(Path(path).read_text()) or {}
             params = data.get("tipover_predictor", next(iter(data.values()), {}))["ros__parameters"]
         except (OSError, yaml.YAMLError, AttributeError, KeyError, TypeError, StopIteration) as err:
             raise ModelError(f"{path}: not a predictor parameter file ({err!r})") from None

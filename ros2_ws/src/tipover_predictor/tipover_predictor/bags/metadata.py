@@ -22,6 +22,8 @@ from typing import Any
 
 import yaml
 
+from tipover_core import yaml_io
+
 VERSION = 9
 """rosbag2 metadata version written (ROS 2 Jazzy)."""
 
@@ -58,7 +60,7 @@ def qos_yaml(profiles: Sequence[QosDict]) -> str:
 def parse_qos_yaml(text: str) -> list[QosDict]:
     """Inverse of :func:`qos_yaml` (an empty or malformed string gives an empty list)."""
     try:
-        data = yaml.safe_load(text) if text else None
+        data = yaml_io.safe_load(text) if text else None
     except yaml.YAMLError:
         return []
     return [d for d in data if isinstance(d, dict)] if isinstance(data, list) else []

@@ -28,6 +28,7 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
 
+from tipover_core import yaml_io
 from tipover_predictor.bags import metadata as md
 from tipover_predictor.bags.errors import BagError
 
@@ -64,7 +65,7 @@ def bag_files(path: Path) -> list[Path]:
             raise BagError(path, "is not a bag: no metadata.yaml and no .mcap file")
         return files
     try:
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        info = yaml_io.safe_load(meta.read_text())["rosbag2_bagfile_information"]
         storage = info.get("storage_identifier", "")
         names = list(info["relative_file_paths"])
     except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
