@@ -90,6 +90,32 @@ def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
     assert compared >= 40 and lifted >= 5, (compared, lifted)
 
 
+def test_adaptive_rollout_agrees_on_random_poses_rates_and_commands(run):
+    """The adaptive rollout against the 0.25 ms RK4 run on random starts.
+
+    Random arm poses (settled base), joint rates and spool commands, end stops included.
+    """
+    model = run[1]
+    rng = np.random.default_rng(11)
+    pred = Predictor(model.hp)
+    compared = 0
+    for _ in range(30):
+        q = model.static_equilibrium(rng.uniform(-0.2, 1.2), rng.uniform(-2.6, -0.6))
+        qd = np.zeros(5)
+        qd[3:] = rng.uniform(-0.3, 0.3), rng.uniform(-0.5, 0.5)
+        u = (float(rng.uniform(-1.0, 1.0)), float(rng.uniform(-1.0, 1.0)))
+        h = estimate_hydraulics(model.mp, model.hp, q, 1, None, u, 1e6)
+        r = pred.branch(model.mp, q, qd, h, 1, u)
+        margin, t_rear, t_front, peak = _fine_run_scores(model, q, qd, h, 1, u, 3.0)
+        if abs(peak) > 0.5 or abs(r.peak_pitch) > 0.5:
+            continue
+        compared += 1
+        assert r.min_margin == pytest.approx(margin, abs=1e-3), u
+        assert r.peak_pitch == pytest.approx(peak, abs=1e-3), u
+        assert r.time_to_liftoff == pytest.approx(min(t_rear, t_front), abs=1e-2), u
+    assert compared >= 25
+
+
 def test_a_rollout_from_a_non_finite_state_ends_within_its_step_budget(run):
     """The step floor bounds a rollout's cost and ends it even when the state is NaN.
 
