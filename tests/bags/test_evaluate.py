@@ -59,7 +59,7 @@ def test_reproduces_the_margins_recorded_in_the_bag(short_bag, tmp_path):
 
 
 def test_batched_rollouts_and_recorded_inputs_change_no_bit(short_bag):
-    """Cycle by cycle, in batches, and with the inputs the bag's predictor had: the same."""
+    """Cycle by cycle, in pipelined batches, and with the node's recorded inputs: the same."""
     from tipover_predictor.bags.evaluate import evaluate_bag
 
     runs = [evaluate_bag(short_bag, batch=1), evaluate_bag(short_bag, batch=64),

@@ -9,7 +9,9 @@ period while the joint states have stopped for longer than ``stale_s`` (the cloc
 latest input stamp). Alerts are emitted on level changes and every ``alert_heartbeat_s``.
 The same bag and settings always give the same outputs (``cycle_time``, the wall-clock
 compute time, is written as 0). Cycles are planned in order and their rollouts run in batches
-spread over the cores (``batch``), which changes no bit of them.
+spread over the cores (``batch``), which changes no bit of them: a cycle's rollouts depend only
+on its plan. A batch's rollouts run in a background thread (the compiled kernels release the
+GIL) while the next batch is read and planned, and are finished in order when it is full.
 
 Which inputs a cycle sees: with ``inputs="stamps"`` (the default), every pitch sample and valve
 command logged before the joint state that starts the cycle. A live node may have had fewer
@@ -34,6 +36,7 @@ import logging
 import math
 from collections import Counter, deque
 from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +49,7 @@ from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
+from tipover_core.predict import BranchResult
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
 from tipover_predictor.bags.reader import BagReader
@@ -205,8 +209,8 @@ class OfflinePredictor:
     Args:
         settings: the predictor's settings (``pitch_source`` must be resolved: imu|base_state).
         batch: cycles planned before their rollouts run in one parallel call; :meth:`feed`
-            returns cycles once a batch is full and :meth:`flush` the rest. 1: each cycle at
-            once, like the node.
+            returns the cycles of the batch before once a batch is full, and :meth:`flush`
+            the rest. 1: each cycle at once, like the node.
         recorded: the live node's inputs per cycle (:func:`recorded_inputs`); pitch and
             valve messages are then handed over with :meth:`preload` (all of them, before the
             first :meth:`feed`), and each cycle gets those the node had.
@@ -231,6 +235,9 @@ class OfflinePredictor:
         self._last_alert = -math.inf
         self._batch = max(1, batch)
         self._pending: list[tuple[int, float, CyclePlan]] = []
+        # the batch whose rollouts run in the background, and the thread that runs them
+        self._running: tuple[list[tuple[int, float, CyclePlan]], Future] | None = None
+        self._pool: ThreadPoolExecutor | None = None
         self._recorded = recorded
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
         self.incomplete: list[float] = []
@@ -254,14 +261,40 @@ class OfflinePredictor:
 
     def _cycle(self, log_ns: int, t: float, stamp: float | None) -> list[Cycle]:
         self._pending.append((log_ns, t, self.monitor.plan(t if stamp is None else stamp)))
-        return self.flush() if len(self._pending) >= self._batch else []
+        if len(self._pending) < self._batch:
+            return []
+        if self._batch == 1:
+            return self.flush()
+        done = self._collect()
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollouts")
+        batch, self._pending = self._pending, []
+        jobs = [r for _, _, p in batch for r in p.rollouts]
+        self._running = (batch, self._pool.submit(self.monitor.predictor.rollouts, jobs))
+        return done
+
+    def _collect(self) -> list[Cycle]:
+        """The batch running in the background, finished (waits for its rollouts)."""
+        if self._running is None:
+            return []
+        batch, future = self._running
+        self._running = None
+        return self._finish(batch, future.result())
 
     def flush(self) -> list[Cycle]:
-        """Run the rollouts of the planned cycles and return those cycles, in order."""
-        plans = [p for _, _, p in self._pending]
-        results = self.monitor.predictor.rollouts([r for p in plans for r in p.rollouts])
+        """Run the rollouts of every planned cycle and return those cycles, in order."""
+        cycles = self._collect()
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        batch, self._pending = self._pending, []
+        results = self.monitor.predictor.rollouts([r for _, _, p in batch for r in p.rollouts])
+        return cycles + self._finish(batch, results)
+
+    def _finish(self, batch: list[tuple[int, float, CyclePlan]],
+                results: list[BranchResult]) -> list[Cycle]:  # fmt: skip
         cycles, k = [], 0
-        for log_ns, t, plan in self._pending:
+        for log_ns, t, plan in batch:
             n = len(plan.rollouts)
             out = self.monitor.finish(plan, results[k : k + n])
             k += n
@@ -270,7 +303,6 @@ class OfflinePredictor:
             if alert:
                 self._last_alert = t
             cycles.append(Cycle(log_ns, t, out, alert))
-        self._pending.clear()
         return cycles
 
     def preload(self, topic: str, log_ns: int, msg: Any) -> None:
