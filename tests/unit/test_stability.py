@@ -25,6 +25,16 @@ from tipover_core.stability import (
 G = 9.81
 
 
+def test_margin_fields_are_in_buffer_order():
+    """``Margins.from_array`` maps the kernel's buffer onto the fields by position."""
+    import dataclasses
+
+    assert [f.name for f in dataclasses.fields(Margins)] == [k.name.lower() for k in MarginIndex]
+    buf = np.arange(float(N_MARGINS))
+    got = Margins.from_array(buf)
+    assert all(getattr(got, k.name.lower()) == float(k) for k in MarginIndex)
+
+
 def at_rest(m, p, rear, front, inertia=None):
     """Margins of point masses (or bodies) with zero accelerations."""
     n = len(m)

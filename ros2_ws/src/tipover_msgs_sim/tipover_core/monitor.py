@@ -82,7 +82,7 @@ from tipover_core.predict import (
     spool_from_velocity,
     spread,
 )
-from tipover_core.stability import Margins, margins
+from tipover_core.stability import N_MARGINS, Margins, margins_kernel
 
 PITCH_GUARD = 1e-3
 """Age [s] from which a base-pitch sample counts (see ``Monitor._pitch_at``)."""
@@ -577,8 +577,12 @@ class Monitor:
         edge_points(mp, q, phase, edges)
         m = body_masses(mp)
         present = m > 0.0  # an empty grapple carries no payload body
-        cur = margins(m[present], pos[present], acc[present], body_inertias(mp)[present],
-                      alpha[present], edges[0], edges[1], mp[MP.g])  # fmt: skip
+        # the kernel without the public wrapper's checks: every input here was checked finite
+        # on arrival, and these arrays come from the compiled kinematics
+        buf = np.empty(N_MARGINS)
+        margins_kernel(m[present], pos[present], acc[present], body_inertias(mp)[present],
+                       alpha[present], edges[0], edges[1], float(mp[MP.g]), buf)  # fmt: skip
+        cur = Margins.from_array(buf)
         tau_s, e = np.empty(5), np.empty(4)
         suspension(mp, q, qd, phase, tau_s, e)
         return cur, (float(e[2]), float(e[3])), (float(e[0]), float(e[1]))

@@ -131,8 +131,12 @@ class Margins:
 
     @classmethod
     def from_array(cls, buf: NDArray[np.float64]) -> Margins:
-        """Build from a buffer written by :func:`margins_kernel`, shape (N_MARGINS,)."""
-        return cls(**{k.name.lower(): float(buf[k]) for k in MarginIndex})
+        """Build from a buffer written by :func:`margins_kernel`, shape (N_MARGINS,).
+
+        The fields are declared in :class:`MarginIndex` order (``tests/unit/test_stability.py``
+        checks it), so the buffer maps onto them by position.
+        """
+        return cls(*buf.tolist())
 
 
 @njit
