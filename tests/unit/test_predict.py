@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from tipover_core.dopri import MIN_STEP
+from tipover_core.errors import ModelError
 from tipover_core.estimate import estimate_hydraulics
-from tipover_core.monitor import Monitor
+from tipover_core.monitor import Monitor, MonitorConfig
 from tipover_core.params import MP
 from tipover_core.predict import Predictor, Rollout
 from tipover_core.rollout import moment_fractions
@@ -175,3 +176,12 @@ def test_moving_spools_roll_out_both_branches(run):
     p = pred.predict(model.mp, res.q[i], res.qd[i], h, 1, (-0.4, 1.0))
     assert p.hold != p.stop  # the extension held goes further than the stop
     assert p.hold.min_margin < p.stop.min_margin
+
+
+def test_monitor_config_reads_the_rollout_settings_and_names_the_old_key():
+    cfg = MonitorConfig.from_dict({"rollout_max_step_s": 0.02, "rollout_rtol": 1e-5})
+    assert (cfg.max_step, cfg.rtol) == (0.02, 1e-5)
+    with pytest.raises(ModelError, match="rollout_max_step_s"):
+        MonitorConfig.from_dict({"rollout_dt_s": 0.005})
+    with pytest.raises(ModelError, match="rtol"):
+        MonitorConfig.from_dict({"rollout_rtol": 0.0})

@@ -140,7 +140,9 @@ class MonitorConfig:
                 "payload_band": "payload_band", "suspension_band": "suspension_band"}  # fmt: skip
         unknown = set(d) - set(keys) - {"thresholds", "joint_names", "band_every"}
         if unknown:
-            raise ModelError(f"monitor config: unknown keys {sorted(unknown)}")
+            hint = (" (rollout_dt_s was the fixed rollout step; the steps now adapt below"
+                    " rollout_max_step_s)" if "rollout_dt_s" in unknown else "")  # fmt: skip
+            raise ModelError(f"monitor config: unknown keys {sorted(unknown)}{hint}")
         kw: dict[str, Any] = {}
         for key, name in keys.items():
             if key in d and d[key] is not None:
