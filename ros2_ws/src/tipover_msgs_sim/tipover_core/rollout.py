@@ -177,7 +177,6 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         t_prev = t
         # the last step lands on the horizon exactly, whatever the round-off of the others
         t = horizon if horizon - (t + h) < 1e-9 * horizon else t + h
-        dt_accepted = h
         for i in range(y.shape[0]):
             y[i] = yn[i]
             ks[0][i] = ks[6][i]
@@ -189,7 +188,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
             phase = new_phase
             deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase, sched_t, sched_v, ks[0],
                   aux, ws)  # fmt: skip
-        h = next_step(dt_accepted, err, True, max_step)
+        h = next_step(h, err, True, max_step)
 
 
 @njit_parallel

@@ -74,9 +74,12 @@ class SimulatorNode(Node):
         self._model = LogLoaderModel(p, **overrides)
         contact = declare(self, "contact", "compliant", "compliant | rigid")
         dt = declare(self, "dt", 1e-3, "internal integration step [s]")
-        # A throw-away step compiles the integrator (seconds with a cold numba cache) now,
-        # before simulated time starts, instead of on the first tick.
-        MachineStepper(self._model, q4, q5, contact=contact, dt=dt).advance(dt)
+        # A throw-away step and snapshot compile the integrator and the derived quantities
+        # (seconds with a cold numba cache) now, before simulated time starts, instead of on
+        # the first tick.
+        warm = MachineStepper(self._model, q4, q5, contact=contact, dt=dt)
+        warm.advance(dt)
+        warm.snapshot()
         self._stepper = MachineStepper(self._model, q4, q5, contact=contact, dt=dt)
         self._period = 1.0 / declare(self, "rate_hz", 100.0, "publishing rate, sim. time [Hz]")
         self._deadman = declare(self, "deadman_s", 0.2, "valve command timeout [s]")

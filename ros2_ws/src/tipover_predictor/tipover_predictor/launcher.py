@@ -180,17 +180,14 @@ def run(args: argparse.Namespace) -> int:
     machine = {"machine_yaml": args.machine_yaml} if args.machine_yaml else {}
     sim_time = args.time_scale != 1.0
     clock = {"use_sim_time": True} if sim_time else {}
-    simulator = {"scenario": args.scenario, "contact": args.contact, **machine}
+    # with a recorder, the simulator and the script start once it too hears them: the bag then
+    # holds every input the predictor used (``tipover evaluate --inputs recorded`` replays them)
+    audience = {"min_subscribers": 2} if args.record else {}
+    simulator = {"scenario": args.scenario, "contact": args.contact, **machine, **audience}
     if sim_time:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
-    # with a recorder, the script waits until it too hears the valves: the bag then holds every
-    # command the predictor used (``tipover evaluate --inputs recorded`` replays them)
-    player = {"scenario": args.scenario, "loop": args.loop, **clock}
-    player_argv = _node_argv(
-        "tipover_sim.scenario_player", {**player, "min_subscribers": 2 if args.record else 1}
-    )
-    if args.record:  # likewise for the machine's first states
-        simulator["min_subscribers"] = 2
+    player = {"scenario": args.scenario, "loop": args.loop, **clock, **audience}
+    player_argv = _node_argv("tipover_sim.scenario_player", player)
     children = {}
     if args.record:
         children["recorder"] = _start(

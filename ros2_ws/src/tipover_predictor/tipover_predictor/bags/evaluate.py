@@ -49,7 +49,7 @@ from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
-from tipover_core.predict import BranchResult
+from tipover_core.predict import BranchResult, Rollout
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
 from tipover_predictor.bags.reader import BagReader
@@ -159,6 +159,9 @@ _STAMP_SLACK_NS = 1_000
 """A recorded input stamp went through float seconds (sub-microsecond rounding at epoch times);
 messages are far more than this apart."""
 
+_Planned = tuple[int, float, CyclePlan]
+"""A cycle waiting for its rollouts: log time [ns], cycle time [s], its plan."""
+
 RecordedInputs = Mapping[int, tuple[int, int, int, int]]
 """Cycle stamp [ns] -> the newest pitch, boom and stick valve stamps the live node had, and
 its first joint state's [ns] (0: none)."""
@@ -203,6 +206,11 @@ class Cycle:
     alert: bool
 
 
+def _jobs(batch: list[_Planned]) -> list[Rollout]:
+    """The rollouts of a batch of planned cycles, in order."""
+    return [r for _, _, plan in batch for r in plan.rollouts]
+
+
 class OfflinePredictor:
     """The predictor node's logic on messages handed to it in order (no ROS, no DDS).
 
@@ -234,9 +242,9 @@ class OfflinePredictor:
         self._next_tick = -math.inf
         self._last_alert = -math.inf
         self._batch = max(1, batch)
-        self._pending: list[tuple[int, float, CyclePlan]] = []
+        self._pending: list[_Planned] = []
         # the batch whose rollouts run in the background, and the thread that runs them
-        self._running: tuple[list[tuple[int, float, CyclePlan]], Future] | None = None
+        self._running: tuple[list[_Planned], Future] | None = None
         self._pool: ThreadPoolExecutor | None = None
         self._recorded = recorded
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
@@ -269,8 +277,7 @@ class OfflinePredictor:
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollouts")
         batch, self._pending = self._pending, []
-        jobs = [r for _, _, p in batch for r in p.rollouts]
-        self._running = (batch, self._pool.submit(self.monitor.predictor.rollouts, jobs))
+        self._running = (batch, self._pool.submit(self.monitor.predictor.rollouts, _jobs(batch)))
         return done
 
     def _collect(self) -> list[Cycle]:
@@ -288,11 +295,9 @@ class OfflinePredictor:
             self._pool.shutdown()
             self._pool = None
         batch, self._pending = self._pending, []
-        results = self.monitor.predictor.rollouts([r for _, _, p in batch for r in p.rollouts])
-        return cycles + self._finish(batch, results)
+        return cycles + self._finish(batch, self.monitor.predictor.rollouts(_jobs(batch)))
 
-    def _finish(self, batch: list[tuple[int, float, CyclePlan]],
-                results: list[BranchResult]) -> list[Cycle]:  # fmt: skip
+    def _finish(self, batch: list[_Planned], results: list[BranchResult]) -> list[Cycle]:
         cycles, k = [], 0
         for log_ns, t, plan in batch:
             n = len(plan.rollouts)
