@@ -13,7 +13,7 @@ tipover_simulator:
     deadman_s: 0.2            # [s] a spool whose last valid command is older returns to neutral
     publish_clock: false      # publish /clock (run the other nodes with use_sim_time:=true)
     time_scale: 1.0           # simulated seconds per wall second; other than 1 needs publish_clock
-    min_subscribers: 0        # subscribers of /joint_states and /base/imu before time starts (2: predictor and recorder)
+    min_subscribers: 0        # subscribers of /joint_states and /base/imu before time starts (tipover run: 1, 2 with a recorder)
     wait_s: 10.0              # [s] then start with one
     # Overrides of the machine YAML (default: its values, or the scenario's payload):
     # payload_kg: 5000.0      # [kg] payload at the stick tip
@@ -28,5 +28,5 @@ tipover_scenario_player:
     scenario: pick_and_place  # bundled scenario name or path of a scenario YAML
     rate_hz: 50.0             # [Hz] command rate
     loop: false               # restart the script when it ends (else exit)
-    min_subscribers: 1        # subscribers per valve topic before the script starts (2: a recorder too)
+    min_subscribers: 1        # subscribers per valve topic before the script starts (tipover run: 2, 3 with a recorder)
     wait_s: 10.0              # [s] then start with one

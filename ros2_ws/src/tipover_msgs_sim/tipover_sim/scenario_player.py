@@ -2,8 +2,9 @@
 
 Publishes the scenario's valve commands (``tipover_core.scenarios``) at ``rate_hz`` on
 ``/valves/boom`` and ``/valves/stick`` (ValveCommand). The script's time starts at the first
-tick at which both topics have ``min_subscribers`` subscribers (2 when a recorder must see every
-command the predictor sees; after ``wait_s`` one is enough), and runs on the node's clock
+tick at which both topics have ``min_subscribers`` subscribers (``tipover run``: the simulator,
+the predictor and a recorder that must see every command the predictor sees; after ``wait_s``
+one is enough), and runs on the node's clock
 (simulated time with ``use_sim_time``). At the end it sends neutral and exits, unless ``loop``
 restarts the script.
 

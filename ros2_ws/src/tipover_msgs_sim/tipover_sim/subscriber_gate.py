@@ -2,8 +2,9 @@
 
 A DDS publisher's first messages reach only the subscriptions already matched with it. The
 scenario player and the simulator therefore hold their start until each of their topics has
-``min_subscribers`` subscribers (2 under ``tipover run --record``: the predictor and the
-recorder, so that the bag holds every input the predictor had). If that takes longer than
+``min_subscribers`` subscribers (``tipover run`` counts the predictor, the simulator for the
+valve commands, and with ``--record`` the recorder, so that the bag holds every input the
+predictor had). If that takes longer than
 ``wait_s``, they start anyway with at least one subscriber (a warning says so); with
 ``min_subscribers`` 0 they start at once.
 """

@@ -180,13 +180,16 @@ def run(args: argparse.Namespace) -> int:
     machine = {"machine_yaml": args.machine_yaml} if args.machine_yaml else {}
     sim_time = args.time_scale != 1.0
     clock = {"use_sim_time": True} if sim_time else {}
-    # with a recorder, the simulator and the script start once it too hears them: the bag then
-    # holds every input the predictor used (``tipover evaluate --inputs recorded`` replays them)
-    audience = {"min_subscribers": 2} if args.record else {}
-    simulator = {"scenario": args.scenario, "contact": args.contact, **machine, **audience}
+    # The machine's states and the script start once everyone who must hear them does: the
+    # predictor (and the simulator, for the valves) and, with --record, the recorder; the bag
+    # then holds every input the predictor used (``tipover evaluate --inputs recorded``).
+    recorder = 1 if args.record else 0
+    simulator = {"scenario": args.scenario, "contact": args.contact, **machine,
+                 "min_subscribers": 1 + recorder}  # fmt: skip
     if sim_time:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
-    player = {"scenario": args.scenario, "loop": args.loop, **clock, **audience}
+    player = {"scenario": args.scenario, "loop": args.loop, **clock,
+              "min_subscribers": 2 + recorder}  # fmt: skip
     player_argv = _node_argv("tipover_sim.scenario_player", player)
     children = {}
     if args.record:
