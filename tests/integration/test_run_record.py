@@ -1,0 +1,54 @@
+"""``tipover run --record``: the bag holds every input the live predictor had, from the start.
+
+The simulator and the scenario player wait until the predictor, the recorder and (for the
+valve commands) the simulator hear them; the live margins are then replayed offline with the
+recorded inputs, with no cycle lacking an input.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+_SCENARIO = """\
+name: short_move
+description: a short boom and stick move from rest
+initial_pose: {boom: 0.9, stick: -2.2}
+duration_s: 4.0
+payload_kg: 5000.0
+valves:
+  - [0.0, 0.0, 0.0]
+  - [1.0, 0.0, 0.0]
+  - [1.2, -0.1, 0.5]
+  - [2.5, -0.1, 0.5]
+  - [2.7, 0.0, 0.0]
+  - [4.0, 0.0, 0.0]
+"""
+
+
+def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_domain_id: int):
+    from tipover_predictor.bags.compare import compare_with_recorded
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    scenario, bag = tmp_path / "short_move.yaml", tmp_path / "bag"
+    scenario.write_text(_SCENARIO)
+    run = subprocess.run(
+        [sys.executable, "-m", "tipover_predictor", "run", "--scenario", str(scenario),
+         "--record", str(bag), "--domain-id", str(ros_domain_id)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stdout + run.stderr
+    ev = evaluate_bag(bag, inputs="recorded")
+    assert not ev.incomplete, f"{len(ev.incomplete)} cycles lacked inputs\n{run.stdout}"
+    assert ev.joints_missing is None
+    c = compare_with_recorded(bag, ev.cycles)
+    assert c.recorded > 4.0 * 50 * 0.8 and ev.replayed >= c.recorded
+    assert c.matched == c.recorded and c.level_differs == 0, c
+    # bit for bit but for the rare cycle whose IMU sample the node's executor took in another
+    # order than the recorder logged it (seen in 2 of 12 runs, one cycle, its input stamp only)
+    assert c.identical >= 0.99 * c.recorded, c
