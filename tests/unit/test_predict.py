@@ -13,8 +13,18 @@ import pytest
 from tipover_core.dopri import MIN_STEP
 from tipover_core.errors import ModelError
 from tipover_core.estimate import estimate_hydraulics
+from tipover_core.integrator import (
+    CONTACT_COMPLIANT,
+    DRIVE_VALVES,
+    NAUX,
+    NY,
+    deriv_hold,
+    deriv_once,
+    new_workspace,
+)
 from tipover_core.monitor import Monitor, MonitorConfig
 from tipover_core.params import MP
+from tipover_core.planar import body_positions, body_state
 from tipover_core.predict import Predictor, Rollout
 from tipover_core.rollout import moment_fractions
 from tipover_core.scenarios import load_scenario
@@ -49,7 +59,7 @@ def _fine_run_scores(model, q, qd, h, phase, u, horizon):
     drive = Drive("valves", np.array([0.0, horizon + 1.0]), np.array([u, u], dtype=float))
     y0 = np.concatenate([q, qd, h])
     res = simulate(model, drive, horizon, y0=y0, phase0=phase, dt=2.5e-4, record_dt=2.5e-4)
-    work = (np.empty((4, 2)), np.empty((2, 2)), np.zeros(5), np.empty((4, 2)), np.empty(4))
+    work = (np.empty((4, 2)), np.empty((2, 2)))
     margin = min(min(moment_fractions(model.mp, res.q[k], int(res.phase[k]), *work)[:2])
                  for k in range(res.t.size))  # fmt: skip
     peak = res.pitch[np.argmax(np.abs(res.pitch))]
@@ -63,6 +73,37 @@ def _scenario_states(name: str, every_s: float):
     step = round(every_s / (res.t[1] - res.t[0]))
     for i in range(step // 2, res.t.size, step):
         yield model, res.q[i], res.qd[i], res.h[i], int(res.phase[i]), scen.valves_at(res.t[i])
+
+
+def test_the_rollout_derivative_is_the_simulators_bit_for_bit(run):
+    """``deriv_hold`` (held commands, no aux) gives the bits of the general ``deriv``.
+
+    Random poses, rates, spools, chamber pressures and commands (beyond ±1: clipped), both
+    phases; and the scoring's positions-only kinematics equal ``body_state``'s positions.
+    """
+    model = run[1]
+    rng = np.random.default_rng(7)
+    ws = new_workspace()
+    for _ in range(200):
+        phase = int(rng.integers(1, 3))
+        y = np.concatenate([
+            model.static_equilibrium(rng.uniform(-0.4, 1.3), rng.uniform(-2.8, -0.4)),
+            rng.normal(0.0, 0.3, 5),
+            rng.uniform(-1.0, 1.0, 1), rng.uniform(1e5, 3e7, 2),
+            rng.uniform(-1.0, 1.0, 1), rng.uniform(1e5, 3e7, 2),
+        ])  # fmt: skip
+        y[1] += rng.uniform(-0.02, 0.02)
+        u = rng.uniform(-1.2, 1.2, 2)
+        general, held = np.empty(NY), np.empty(NY)
+        deriv_once(model.mp, model.hp, DRIVE_VALVES, CONTACT_COMPLIANT, rng.uniform(0.0, 5.0), y,
+                   phase, np.array([0.0, 1e9]), np.array([u, u]), general, np.zeros(NAUX))  # fmt: skip
+        deriv_hold(model.mp, model.hp, y, phase, u, held, ws)
+        assert held.tobytes() == general.tobytes()
+        pos, full = np.empty((4, 2)), np.empty((4, 2))
+        body_positions(model.mp, y[:5], phase, pos)
+        body_state(model.mp, y[:5], y[5:10], general[5:10], phase, full, np.empty((4, 2)),
+                   np.empty(4))  # fmt: skip
+        assert pos.tobytes() == full.tobytes()
 
 
 def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from tipover_core._jit import njit
-from tipover_core.integrator import CONTACT_COMPLIANT, DRIVE_VALVES, NY, deriv
+from tipover_core.integrator import NY, deriv_hold
 
 ATOL = np.array([1e-6] * 5 + [1e-5] * 5 + [1e-4, 1e3, 1e3, 1e-4, 1e3, 1e3])
 """Absolute error tolerance per state component: coordinates [m, rad] 1 µm / 1 µrad, rates
@@ -59,38 +59,38 @@ def new_dp5_workspace():
 
 
 @njit
-def dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol):
-    """Try one step of ``h`` [s] from ``(t, y)`` (valve drive, compliant base).
+def dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol):
+    """Try one step of ``h`` [s] from ``y`` under held valve commands ``u`` (compliant base).
 
-    The result goes to ``yn`` and the error norm is returned (accept when ≤ 1).
+    The result goes to ``yn`` and the error norm is returned (accept when ≤ 1). With the
+    commands held the system is autonomous, so no time is passed.
 
-    ``ks[0]`` must hold the derivative at ``(t, y)``; on return ``ks[6]`` holds the derivative
-    at ``(t + h, yn)``, the next step's first stage (first same as last). ``ws`` is the
-    derivative's workspace (:func:`tipover_core.integrator.new_workspace`), ``ks`` from
+    ``ks[0]`` must hold the derivative at ``y``; on return ``ks[6]`` holds the derivative at
+    ``yn``, the next step's first stage (first same as last). ``ws`` is the derivative's
+    workspace (:func:`tipover_core.integrator.new_workspace`), ``ks`` from
     :func:`new_dp5_workspace`.
     """
     k1, k2, k3, k4, k5, k6, k7, yt = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6], ks[7]
-    dv, cc = DRIVE_VALVES, CONTACT_COMPLIANT
     n = y.shape[0]
     for i in range(n):
         yt[i] = y[i] + h * _A21 * k1[i]
-    deriv(mp, hp, dv, cc, t + _C2 * h, yt, phase, sched_t, sched_v, k2, aux, ws)
+    deriv_hold(mp, hp, yt, phase, u, k2, ws)
     for i in range(n):
         yt[i] = y[i] + h * (_A31 * k1[i] + _A32 * k2[i])
-    deriv(mp, hp, dv, cc, t + _C3 * h, yt, phase, sched_t, sched_v, k3, aux, ws)
+    deriv_hold(mp, hp, yt, phase, u, k3, ws)
     for i in range(n):
         yt[i] = y[i] + h * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-    deriv(mp, hp, dv, cc, t + _C4 * h, yt, phase, sched_t, sched_v, k4, aux, ws)
+    deriv_hold(mp, hp, yt, phase, u, k4, ws)
     for i in range(n):
         yt[i] = y[i] + h * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-    deriv(mp, hp, dv, cc, t + _C5 * h, yt, phase, sched_t, sched_v, k5, aux, ws)
+    deriv_hold(mp, hp, yt, phase, u, k5, ws)
     for i in range(n):
         yt[i] = y[i] + h * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
                             + _A65 * k5[i])  # fmt: skip
-    deriv(mp, hp, dv, cc, t + h, yt, phase, sched_t, sched_v, k6, aux, ws)
+    deriv_hold(mp, hp, yt, phase, u, k6, ws)
     for i in range(n):
         yn[i] = y[i] + h * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-    deriv(mp, hp, dv, cc, t + h, yn, phase, sched_t, sched_v, k7, aux, ws)
+    deriv_hold(mp, hp, yn, phase, u, k7, ws)
     s = 0.0
     for i in range(n):
         e = h * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]

@@ -153,6 +153,34 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
 
 
 @njit
+def deriv_hold(mp, hp, y, phase, u, dy, ws):
+    """Time derivative ``dy`` of the machine state under held valve commands ``u`` (2,) [1].
+
+    :func:`deriv` with the valve drive on the compliant base, the same arithmetic (the same
+    bits), for the horizon rollouts: without the schedule lookup, the reactions and the
+    auxiliary outputs that a rollout does not read, which took a fifth of the derivative's
+    time. ``ws`` as for :func:`deriv`.
+    """
+    q = y[0:5]
+    qd = y[5:10]
+    M, hv, tau_s, edges, tau, qdd, hdot = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
+    rhs, work = ws[11], ws[13]
+    dynamics_terms(mp, q, qd, phase, M, hv)
+    suspension(mp, q, qd, phase, tau_s, edges)
+    tau[0], tau[1], tau[2] = 0.0, 0.0, 0.0
+    tau[3], tau[4] = hydraulics_rhs(hp, y[10:16], u, q[3], q[4], qd[3], qd[4], hdot)
+    for i in range(5):
+        rhs[i] = tau[i] - hv[i] - tau_s[i]
+    qdd[0] = 0.0
+    solve_spd(M, rhs, 1, 5, qdd, work)
+    for i in range(5):
+        dy[i] = qd[i]
+        dy[5 + i] = qdd[i]
+    for i in range(NH):
+        dy[10 + i] = hdot[i]
+
+
+@njit
 def deriv_once(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux):
     """:func:`deriv` for a call from Python (a scipy right-hand side, a snapshot).
 

@@ -203,6 +203,37 @@ def forward_dynamics_into(mp, q, qd, tau, phase, M, h, tau_s, edges, qdd):
 
 
 @njit
+def _segments(mp, q, phase):
+    """Segment vectors from the pivot to each body's mass centre, by rotation [m, W].
+
+    For base, boom, stick and payload: ``(x3, y3, x4, y4, x5, y5)``, the parts that rotate
+    with θ3, θ4 and θ5. A tuple, not an array: the kinematics run after every rollout step and allocate nothing.
+    """
+    v3x, v3y, r3x, r3y, v4x, v4y, w4x, w4y, v5x, v5y, w5x, w5y = _link_vectors(mp, q, phase)
+    return (
+        (r3x, r3y, 0.0, 0.0, 0.0, 0.0),
+        (v3x, v3y, w4x, w4y, 0.0, 0.0),
+        (v3x, v3y, v4x, v4y, w5x, w5y),
+        (v3x, v3y, v4x, v4y, v5x, v5y),
+    )
+
+
+@njit
+def body_positions(mp, q, phase, pos):
+    """Mass-centre positions ``pos`` (4,2) [m, W] of base, boom, stick and payload.
+
+    The positions of :func:`body_state` (the same bits), without the accelerations.
+    """
+    seg = _segments(mp, q, phase)
+    for b in range(4):
+        px, py = q[0], q[1]
+        for k in range(3):
+            px += seg[b][2 * k]
+            py += seg[b][2 * k + 1]
+        pos[b, 0], pos[b, 1] = px, py
+
+
+@njit
 def body_state(mp, q, qd, qdd, phase, pos, acc, alpha):
     """Mass-centre states of base, boom, stick and payload.
 
@@ -213,21 +244,14 @@ def body_state(mp, q, qd, qdd, phase, pos, acc, alpha):
     om5 = om4 + qd[4]
     al3, al4 = qdd[2], qdd[2] + qdd[3]
     al5 = al4 + qdd[4]
-    v3x, v3y, r3x, r3y, v4x, v4y, w4x, w4y, v5x, v5y, w5x, w5y = _link_vectors(mp, q, phase)
-    # each body: (segment vectors rotating at om3, om4, om5) from the pivot to its mass centre
-    seg = np.array([
-        [r3x, r3y, 0.0, 0.0, 0.0, 0.0],
-        [v3x, v3y, w4x, w4y, 0.0, 0.0],
-        [v3x, v3y, v4x, v4y, w5x, w5y],
-        [v3x, v3y, v4x, v4y, v5x, v5y],
-    ])  # fmt: skip
+    seg = _segments(mp, q, phase)
     om = (om3, om4, om5)
     al = (al3, al4, al5)
     for b in range(4):
         px, py = q[0], q[1]
         ax, ay = qdd[0], qdd[1]
         for k in range(3):
-            sx, sy = seg[b, 2 * k], seg[b, 2 * k + 1]
+            sx, sy = seg[b][2 * k], seg[b][2 * k + 1]
             px += sx
             py += sy
             # a = α × r - ω² r for each rotating segment (planar)

@@ -31,11 +31,11 @@ from tipover_core.integrator import (
     DRIVE_VALVES,
     NAUX,
     contact_events,
-    deriv,
+    deriv_hold,
     new_workspace,
 )
 from tipover_core.params import MP
-from tipover_core.planar import body_state, edge_points
+from tipover_core.planar import body_positions, edge_points
 
 (R_MIN_MARGIN, R_T_LIFTOFF, R_T_NO_RETURN, R_PEAK_PITCH, R_LIFT_EDGE, R_T_MIN_MARGIN, R_MAX_LIFT,
  R_STEPS) = range(8)  # fmt: skip
@@ -49,13 +49,13 @@ _M3, _M4, _M5, _MPAY, _X0 = MP.m3, MP.m4, MP.m5, MP.mpay, MP.x0
 
 
 @njit
-def moment_fractions(mp, q, phase, pos, edges, zero, acc, alpha):
+def moment_fractions(mp, q, phase, pos, edges):
     """Static moment-margin fractions ``(front, rear)`` at ``q`` (see stability.py).
 
-    ``pos`` (4, 2), ``edges`` (2, 2), ``acc`` (4, 2) and ``alpha`` (4,) are work arrays and
-    ``zero`` (5,) zeros, all the caller's, so that scoring a step allocates nothing.
+    Also the total mass centre's x and the edges' x [m, W]. ``pos`` (4, 2) and ``edges``
+    (2, 2) are the caller's work arrays, so that scoring a step allocates nothing.
     """
-    body_state(mp, q, zero, zero, phase, pos, acc, alpha)
+    body_positions(mp, q, phase, pos)
     edge_points(mp, q, phase, edges)
     xa, xb = edges[0, 0], edges[1, 0]
     m = (mp[_M3], mp[_M4], mp[_M5], mp[_MPAY])
@@ -106,16 +106,10 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     y = y0.copy()
     yn = np.empty_like(y)
     phase = phase0
-    aux = np.zeros(NAUX)
-    sched_t = np.array([0.0, 1e9])
-    sched_v = np.empty((2, 2))
-    sched_v[0, 0], sched_v[0, 1] = u[0], u[1]
-    sched_v[1, 0], sched_v[1, 1] = u[0], u[1]
+    # contact_events reads no schedule and fills no aux on the compliant base: placeholders
+    sched_t, sched_v, aux = np.zeros(2), np.zeros((2, 2)), np.zeros(NAUX)
     pos = np.empty((4, 2))
     edges = np.empty((2, 2))
-    zero = np.zeros(5)
-    acc = np.empty((4, 2))
-    alpha = np.empty(4)
     ws = new_workspace()
     ks = new_dp5_workspace()
     x0 = mp[_X0]
@@ -127,8 +121,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     out[R_T_MIN_MARGIN] = 0.0
     out[R_MAX_LIFT] = 0.0
     out[R_STEPS] = 0.0
-    deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, 0.0, y, phase, sched_t, sched_v, ks[0], aux,
-          ws)  # fmt: skip
+    deriv_hold(mp, hp, y, phase, u, ks[0], ws)
     t = 0.0
     h = max_step
     t_prev = 0.0
@@ -136,7 +129,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     # centre beyond the front / rear edge [m], pitch beyond max_pitch [rad]
     g_rear = g_front = g_fwd = g_back = g_fell = -math.inf
     while True:
-        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges, zero, acc, alpha)
+        ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
         if abs(y[2]) > abs(out[R_PEAK_PITCH]):
             out[R_PEAK_PITCH] = y[2]
         frac = ff if ff < fr else fr
@@ -170,7 +163,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         g_fwd, g_back, g_fell = xc - xb, xa - xc, abs(y[2]) - max_pitch
         while True:
             h = min(h, horizon - t)
-            err = dp5_attempt(mp, hp, t, y, phase, h, sched_t, sched_v, aux, ws, ks, yn, rtol)
+            err = dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol)
             if err <= 1.0 or h <= MIN_STEP:
                 break
             h = next_step(h, err, False, max_step)
@@ -186,8 +179,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         if new_phase != phase:
             # new coordinates: the carried-over derivative no longer applies
             phase = new_phase
-            deriv(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase, sched_t, sched_v, ks[0],
-                  aux, ws)  # fmt: skip
+            deriv_hold(mp, hp, y, phase, u, ks[0], ws)
         h = next_step(h, err, True, max_step)
 
 
