@@ -95,8 +95,9 @@ def test_the_rollout_derivative_is_the_simulators_bit_for_bit(run):
         y[1] += rng.uniform(-0.02, 0.02)
         u = rng.uniform(-1.2, 1.2, 2)
         general, held = np.empty(NY), np.empty(NY)
-        deriv_once(model.mp, model.hp, DRIVE_VALVES, CONTACT_COMPLIANT, rng.uniform(0.0, 5.0), y,
-                   phase, np.array([0.0, 1e9]), np.array([u, u]), general, np.zeros(NAUX))  # fmt: skip
+        t = rng.uniform(0.0, 5.0)
+        deriv_once(model.mp, model.hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase,
+                   np.array([0.0, 1e9]), np.array([u, u]), general, np.zeros(NAUX))  # fmt: skip
         deriv_hold(model.mp, model.hp, y, phase, u, held, ws)
         assert held.tobytes() == general.tobytes()
         pos, full = np.empty((4, 2)), np.empty((4, 2))

@@ -207,7 +207,8 @@ def _segments(mp, q, phase):
     """Segment vectors from the pivot to each body's mass centre, by rotation [m, W].
 
     For base, boom, stick and payload: ``(x3, y3, x4, y4, x5, y5)``, the parts that rotate
-    with θ3, θ4 and θ5. A tuple, not an array: the kinematics run after every rollout step and allocate nothing.
+    with θ3, θ4 and θ5. A tuple, not an array: the kinematics run after every rollout step
+    and allocate nothing.
     """
     v3x, v3y, r3x, r3y, v4x, v4y, w4x, w4y, v5x, v5y, w5x, w5y = _link_vectors(mp, q, phase)
     return (
