@@ -84,6 +84,47 @@ def test_own_reader_in_log_time_order(tmp_path):
             assert_fields_equal(e, a, topic)
 
 
+def test_own_reader_orders_as_mcap_does_with_overlapping_chunks_and_ties(tmp_path):
+    """The reader's merge gives mcap's log-time order, message for message.
+
+    A file of small chunks whose log times run backwards, overlap across chunks and tie, read
+    whole and by topic; and the example bags.
+    """
+    import random
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    from tipover_predictor.bags.reader import BagReader
+
+    rng = random.Random(4)
+    path = tmp_path / "shuffled.mcap"
+    with path.open("wb") as stream:
+        w = Writer(stream, chunk_size=300)
+        w.start()
+        schema = w.register_schema("std_msgs/msg/Empty", "ros2msg", b"")
+        channels = [w.register_channel(f"/t{k}", "cdr", schema) for k in range(3)]
+        for i in range(600):
+            t = rng.choice([i * 10, i * 10 - 3000, 500, i * 10 + rng.randrange(-200, 200)])
+            w.add_message(rng.choice(channels), max(t, 0), bytes([i % 256]) * 8, 0, sequence=i)
+        w.finish()
+    bags = [path, *sorted(Path(__file__).parents[2].joinpath("bags").glob("*/*.mcap"))]
+    for f in bags:
+        with f.open("rb") as stream:
+            reader = make_reader(stream)
+            topics = sorted({ch.topic for ch in reader.get_summary().channels.values()})
+            for wanted in (None, topics[:2]):
+                expected = [(ch.topic, m.log_time, m.data) for _, ch, m in
+                            reader.iter_messages(topics=wanted, log_time_order=True)]  # fmt: skip
+                with BagReader(f) as r:
+                    got = [(m.topic, m.log_ns, m.data) for m in r.messages(wanted)]
+                assert got == expected, f
+    with BagReader(path) as r:
+        assert r.chunk_count > 20
+        times = [m.log_ns for m in r.messages()]
+    assert times == sorted(times) and len(set(times)) < len(times)  # ties were there
+
+
 def _share_hash(msgtype: str) -> str:
     """Rosidl's RIHS01 hash of ``msgtype`` from the installed ``<type>.json``."""
     package, _, name = msgtype.partition("/msg/")

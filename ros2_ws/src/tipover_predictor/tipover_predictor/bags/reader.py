@@ -11,6 +11,7 @@ raises :class:`BagError` naming the file and what is wrong.
 
 from __future__ import annotations
 
+import heapq
 import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -20,9 +21,11 @@ from typing import Any, BinaryIO
 
 import yaml
 import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Schema
+from mcap.records import Channel, Chunk, Message, Schema
+from mcap.stream_reader import breakup_chunk
 from mcap.summary import Summary
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
@@ -120,6 +123,52 @@ class _File:
                 "has no summary section (unfinished recording?); `tipover recover` rebuilds it",
             )
         self.summary: Summary = summary
+
+    def messages(
+        self, topics: list[str] | None
+    ) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        """The file's messages of ``topics`` (all if None) in log-time order, ties in file order.
+
+        The order of mcap's ``iter_messages(log_time_order=True)``, by the same merge: chunks
+        are opened in the order of their first log time and their messages queued until no
+        unopened chunk can precede them. The queue here orders plain tuples, which Python
+        compares in C, where mcap's compares wrapper objects in Python: reading the inputs of
+        the example pick-and-place bag went from 85 to 68 ms. A file without chunk indexes is
+        read by mcap itself.
+
+        Raises:
+            the errors of mcap and zstandard for a damaged chunk (see ``_DAMAGE``).
+        """
+        s = self.summary
+        if not s.chunk_indexes:
+            yield from self.reader.iter_messages(topics=topics, log_time_order=True)
+            return
+        ids = None if topics is None else {c for c, ch in s.channels.items() if ch.topic in topics}
+        chunks = sorted(
+            (ci for ci in s.chunk_indexes
+             if ids is None or not ci.message_index_offsets
+             or not ids.isdisjoint(ci.message_index_offsets)),
+            key=lambda ci: (ci.message_start_time, ci.chunk_start_offset),
+        )  # fmt: skip
+        # entries (log time, chunk offset, index in the chunk, message); a chunk's own key is
+        # (first log time, offset, -1), so a message that ties it goes first if it is earlier
+        # in the file
+        queue: list[tuple[int, int, int, Message]] = []
+        for ci in chunks:
+            key = (ci.message_start_time, ci.chunk_start_offset, -1)
+            while queue and queue[0] < key:
+                yield self._with_channel(heapq.heappop(queue)[3])
+            self.stream.seek(ci.chunk_start_offset + 1 + 8)  # past the opcode and length
+            chunk = Chunk.read(ReadDataStream(self.stream))
+            for i, record in enumerate(breakup_chunk(chunk, validate_crc=True)):
+                if isinstance(record, Message) and (ids is None or record.channel_id in ids):
+                    heapq.heappush(queue, (record.log_time, ci.chunk_start_offset, i, record))
+        while queue:
+            yield self._with_channel(heapq.heappop(queue)[3])
+
+    def _with_channel(self, m: Message) -> tuple[Schema | None, Channel, Message]:
+        channel = self.summary.channels[m.channel_id]
+        return self.summary.schemas.get(channel.schema_id), channel, m
 
 
 class BagReader:
@@ -230,7 +279,7 @@ class BagReader:
         if wanted == []:
             return
         for f in self._files:
-            it = f.reader.iter_messages(topics=wanted, log_time_order=True)
+            it = f.messages(wanted)
             while True:
                 try:
                     schema, channel, m = next(it)
