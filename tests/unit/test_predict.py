@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tipover_core.dopri import MIN_STEP
+from tipover_core.dopri import ATOL, MIN_STEP, dp5_attempt, dp5_dense, new_dp5_workspace
 from tipover_core.errors import ModelError
 from tipover_core.estimate import estimate_hydraulics
 from tipover_core.integrator import (
@@ -107,6 +107,40 @@ def test_the_rollout_derivative_is_the_simulators_bit_for_bit(run):
         assert pos.tobytes() == full.tobytes()
 
 
+def test_dense_output_is_scipys_extension_and_fourth_order_accurate(run):
+    """The continuous extension of a rollout step, against scipy's RK45 and a fine run.
+
+    Our coefficients against scipy's (an independent transcription of Dormand–Prince's), on
+    the stages of a real step of the moving machine; at θ = 1 the step's result; inside the
+    step within the error tolerance of a 0.1 ms RK4 run to the same instant.
+    """
+    from scipy.integrate._ivp.rk import RK45
+
+    scen, model, res = run
+    i = int(np.searchsorted(res.t, 9.5))  # boom and stick moving, chambers loaded
+    y = np.concatenate([res.q[i], res.qd[i], res.h[i]])
+    phase, u = int(res.phase[i]), np.array(scen.valves_at(res.t[i]))
+    ws, ks = new_workspace(), new_dp5_workspace()
+    deriv_hold(model.mp, model.hp, y, phase, u, ks[0], ws)
+    h = 0.03
+    yn = np.empty(NY)
+    assert dp5_attempt(model.mp, model.hp, y, phase, h, u, ws, ks, yn, 1e-6) <= 1.0
+    K = np.array([ks[k] for k in range(7)])
+    out = np.empty(NY)
+    for theta in (0.0, 0.13, 0.5, 0.87, 1.0):
+        dp5_dense(y, h, ks, theta, out)
+        scipy = y + h * K.T @ (RK45.P @ theta ** np.arange(1, 5))
+        assert np.all(np.abs(out - scipy) <= 1e-12 * np.abs(scipy) + 1e-9 * ATOL), theta
+        drive = Drive("valves", np.array([0.0, 1.0]), np.array([u, u]))
+        fine = simulate(model, drive, theta * h, y0=y, phase0=phase, dt=1e-4, record_dt=1e-4)
+        y_fine = np.concatenate([fine.q[-1], fine.qd[-1], fine.h[-1]])
+        assert fine.t[-1] == pytest.approx(theta * h, abs=1e-12)
+        assert np.abs(out - y_fine).max() > 0.0 or theta == 0.0
+        assert np.all(np.abs(out - y_fine) <= ATOL + 1e-6 * np.abs(y_fine)), theta
+    dp5_dense(y, h, ks, 1.0, out)
+    assert np.all(np.abs(out - yn) <= 1e-13 * np.abs(yn) + 1e-12 * ATOL)
+
+
 def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
     """The adaptive rollout's scores match a 0.25 ms RK4 run of the same machine.
 
@@ -126,7 +160,8 @@ def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
                 assert r.min_margin == pytest.approx(margin, abs=2e-3), (name, uu)
                 assert r.peak_pitch == pytest.approx(peak, abs=1e-3), (name, uu)
                 t_lift = min(t_rear, t_front)
-                assert r.time_to_liftoff == pytest.approx(t_lift, abs=5e-3), (name, uu)
+                # events are located within the step: to the 0.25 ms grid of the reference
+                assert r.time_to_liftoff == pytest.approx(t_lift, abs=1.5e-3), (name, uu)
                 if np.isfinite(t_lift):
                     lifted += 1
                     assert r.lifted_edge == (1 if t_rear <= t_front else 2)
@@ -155,7 +190,7 @@ def test_adaptive_rollout_agrees_on_random_poses_rates_and_commands(run):
         compared += 1
         assert r.min_margin == pytest.approx(margin, abs=1e-3), u
         assert r.peak_pitch == pytest.approx(peak, abs=1e-3), u
-        assert r.time_to_liftoff == pytest.approx(min(t_rear, t_front), abs=1e-2), u
+        assert r.time_to_liftoff == pytest.approx(min(t_rear, t_front), abs=1.5e-3), u
     assert compared >= 25
 
 

@@ -39,6 +39,17 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339
 
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
 
+# the continuous extension of order 4 (Hairer, Nørsett & Wanner, II.6; as scipy's RK45):
+# y(t + θh) = y + h Σ_i k_i (P_i1 θ + P_i2 θ² + P_i3 θ³ + P_i4 θ⁴), stage 2 has no weight
+_P12, _P13, _P14 = -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432
+_P32, _P33, _P34 = 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799
+_P42, _P43, _P44 = -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072
+_P52, _P53, _P54 = (127303824393 / 49829197408, -318862633887 / 49829197408,
+                    701980252875 / 199316789632)  # fmt: skip
+_P62, _P63, _P64 = -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844
+_P72, _P73, _P74 = 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423
+
+
 MIN_STEP = 2e-3
 """Shortest step [s]; a step this short is accepted whatever its error estimate. It bounds a
 rollout's cost (at most ``horizon / MIN_STEP`` steps) for a real-time cycle, and the loop's
@@ -98,6 +109,29 @@ def dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol):
         scale = ATOL[i] + rtol * max(abs(y[i]), abs(yn[i]))
         s += (e / scale) ** 2
     return math.sqrt(s / n)
+
+
+@njit
+def dp5_dense(y, h, ks, theta, out):
+    """The state at ``θ h`` into the last attempted step from ``y`` of ``h`` [s], into ``out``.
+
+    Dormand–Prince's continuous extension (fourth order, exact at θ = 0 and, up to
+    round-off, the step's result at θ = 1) from the stages in ``ks`` that
+    :func:`dp5_attempt` left, ``0 ≤ θ ≤ 1``. Events are located on it within a step.
+    """
+    k1, k3, k4, k5, k6, k7 = ks[0], ks[2], ks[3], ks[4], ks[5], ks[6]
+    t2 = theta * theta
+    t3 = t2 * theta
+    t4 = t3 * theta
+    b1 = theta + _P12 * t2 + _P13 * t3 + _P14 * t4
+    b3 = _P32 * t2 + _P33 * t3 + _P34 * t4
+    b4 = _P42 * t2 + _P43 * t3 + _P44 * t4
+    b5 = _P52 * t2 + _P53 * t3 + _P54 * t4
+    b6 = _P62 * t2 + _P63 * t3 + _P64 * t4
+    b7 = _P72 * t2 + _P73 * t3 + _P74 * t4
+    for i in range(y.shape[0]):
+        out[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]
+                             + b7 * k7[i])  # fmt: skip
 
 
 @njit

@@ -119,7 +119,7 @@ class MonitorConfig:
     stale: float = 0.2
     deadman: float = 0.2
     payload: float | None = None
-    max_step: float = 0.05
+    max_step: float = 0.1
     rtol: float = 1e-6
     band_every: int = 3
     payload_band: float = 0.05

@@ -104,7 +104,7 @@ class Predictor:
     payload or suspension hypotheses without rebuilding anything.
     """
 
-    def __init__(self, hp: np.ndarray, horizon: float = 3.0, max_step: float = 0.05,
+    def __init__(self, hp: np.ndarray, horizon: float = 3.0, max_step: float = 0.1,
                  rtol: float = 1e-6, max_pitch: float = 1.0) -> None:  # fmt: skip
         """Build the predictor; see the class docstring for the arguments."""
         self.hp = hp

@@ -25,16 +25,10 @@ import numba
 import numpy as np
 
 from tipover_core._jit import njit, njit_parallel
-from tipover_core.dopri import MIN_STEP, dp5_attempt, new_dp5_workspace, next_step
-from tipover_core.integrator import (
-    CONTACT_COMPLIANT,
-    DRIVE_VALVES,
-    NAUX,
-    contact_events,
-    deriv_hold,
-    new_workspace,
-)
+from tipover_core.dopri import MIN_STEP, dp5_attempt, dp5_dense, new_dp5_workspace, next_step
+from tipover_core.integrator import deriv_hold, new_workspace
 from tipover_core.params import MP
+from tipover_core.phases import switch_phase
 from tipover_core.planar import body_positions, edge_points
 
 (R_MIN_MARGIN, R_T_LIFTOFF, R_T_NO_RETURN, R_PEAK_PITCH, R_LIFT_EDGE, R_T_MIN_MARGIN, R_MAX_LIFT,
@@ -83,15 +77,73 @@ def moment_fractions(mp, q, phase, pos, edges):
     )
 
 
-@njit
-def _crossing(t, h, g0, g1):
-    """Time in the step ``[t, t + h]`` at which ``g`` (linear in between) rises through 0.
+_G_REAR, _G_FRONT, _G_FWD, _G_BACK, _G_FELL = range(5)
+"""Event functions: rear / front edge height above x0 [m], total mass centre beyond the front
+edge / behind the rear edge [m], pitch magnitude beyond ``max_pitch`` [rad]."""
 
-    The step's end if it did not (``g0 = -inf``: no previous step).
+_THETA_TOL = 1e-8
+"""Events are located to this fraction of their step (well below 1 µs)."""
+
+
+@njit
+def _event_value(kind, mp, y, phase, pos, edges, x0, max_pitch):
+    """The event function ``kind`` (``_G_*``) at state ``y`` in ``phase``."""
+    _, _, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
+    if kind == _G_REAR:
+        return edges[0, 1] - x0
+    if kind == _G_FRONT:
+        return edges[1, 1] - x0
+    if kind == _G_FWD:
+        return xc - xb
+    if kind == _G_BACK:
+        return xa - xc
+    return abs(y[2]) - max_pitch
+
+
+@njit
+def _locate(kind, sign, mp, y, h, ks, theta_end, g0, g1, phase, yd, pos, edges, x0, max_pitch):
+    """Fraction θ of the last step at which ``sign`` × event ``kind`` rises through zero.
+
+    The step started at ``y`` with length ``h`` in ``phase``, its stages in ``ks``; the event
+    is sought on its continuous extension (:func:`tipover_core.dopri.dp5_dense`) over
+    ``[0, theta_end]``, where it goes from ``g0 < 0`` to ``g1 ≥ 0``, by the Illinois method.
+    Returns the bracket's crossed end (the event function ≥ 0 there), never 0, so that a
+    step cut at an event always advances.
     """
+    a, fa, b, fb = 0.0, g0, theta_end, g1
+    side = 0
+    for _ in range(60):
+        if b - a <= _THETA_TOL * theta_end or fb == fa:
+            break
+        c = (a * fb - b * fa) / (fb - fa)
+        dp5_dense(y, h, ks, c, yd)
+        fc = sign * _event_value(kind, mp, yd, phase, pos, edges, x0, max_pitch)
+        if fc >= 0.0:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5  # Illinois: the end that stayed weighs half
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+    return max(b, _THETA_TOL * theta_end)
+
+
+@njit
+def _when(kind, g0, g1, step, mp, yp, ks, yd, pos, edges, x0, max_pitch):
+    """Time [s] at which the last step took event ``kind`` from ``g0 < 0`` to ``g1 ≥ 0``.
+
+    ``step`` is ``(t, t_prev, h, theta_end, phase)`` of the step from ``yp``; its end ``t``
+    if it did not cross (``g0 = -inf``: no step yet, the state is the start).
+    """
+    t, t_prev, h, theta_end, phase = step
     if g0 < 0.0 <= g1 and not math.isinf(g0):
-        return t + h * g0 / (g0 - g1)
-    return t + h
+        theta = _locate(kind, 1.0, mp, yp, h, ks, theta_end, g0, g1, phase, yd, pos, edges,
+                        x0, max_pitch)  # fmt: skip
+        return t_prev + theta * h
+    return t
 
 
 @njit
@@ -100,14 +152,18 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
 
     The valve commands ``u`` (2,) are held, in adaptive Dormand–Prince steps of at most
     ``max_step`` [s] (relative tolerance ``rtol``, :mod:`tipover_core.dopri`), scoring every
-    step into ``out`` (:data:`N_RESULT`,). Lift-off and no-return times are interpolated
-    within the step in which they occur. ``y0`` is not modified.
+    step into ``out`` (:data:`N_RESULT`,). ``y0`` is not modified.
+
+    Events are located on each step's continuous extension, so their timing does not depend
+    on the step length: a step in which the rear edge crosses the springs' natural length is
+    cut there and the pivot switched (phases 1 ↔ 2, :func:`tipover_core.phases.switch_phase`);
+    front-edge lift-off, the point of no return and a fall are timed within their step.
     """
     y = y0.copy()
     yn = np.empty_like(y)
+    yp = np.empty_like(y)  # the last step's start
+    yd = np.empty_like(y)  # interpolated states
     phase = phase0
-    # contact_events reads no schedule and fills no aux on the compliant base: placeholders
-    sched_t, sched_v, aux = np.zeros(2), np.zeros((2, 2)), np.zeros(NAUX)
     pos = np.empty((4, 2))
     edges = np.empty((2, 2))
     ws = new_workspace()
@@ -124,10 +180,10 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     deriv_hold(mp, hp, y, phase, u, ks[0], ws)
     t = 0.0
     h = max_step
-    t_prev = 0.0
-    # the previous step's crossing functions: rear / front edge height above x0 [m], mass
-    # centre beyond the front / rear edge [m], pitch beyond max_pitch [rad]
-    g_rear = g_front = g_fwd = g_back = g_fell = -math.inf
+    # the last step: start time, length attempted, fraction of it taken, phase it ran in
+    t_prev, h_step, theta_end, step_phase = 0.0, 0.0, 1.0, phase
+    # the event functions at the last step's start (-inf: no step yet)
+    g_front = g_fwd = g_back = g_fell = -math.inf
     while True:
         ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
         if abs(y[2]) > abs(out[R_PEAK_PITCH]):
@@ -139,47 +195,70 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         lift = max(edges[0, 1], edges[1, 1]) - x0
         if lift > out[R_MAX_LIFT]:
             out[R_MAX_LIFT] = lift
-        dt = t - t_prev
-        fell = abs(y[2]) > max_pitch
-        front_up = phase == 1 and edges[1, 1] > x0
+        g = (edges[1, 1] - x0, xc - xb, xa - xc, abs(y[2]) - max_pitch)
+        g_last = (g_front, g_fwd, g_back, g_fell)
+        step = (t, t_prev, h_step, theta_end, step_phase)
+        fell = g[3] > 0.0
+        front_up = phase == 1 and g[0] > 0.0
         t_lift = math.inf
         if phase == 2:
-            t_lift = _crossing(t_prev, dt, g_rear, edges[0, 1] - x0)
+            t_lift = t  # the rear edge is up: since this step's located switch, or from t = 0
         elif front_up:
-            t_lift = _crossing(t_prev, dt, g_front, edges[1, 1] - x0)
+            t_lift = _when(_G_FRONT, g_last[0], g[0], step, mp, yp, ks, yd, pos, edges, x0,
+                           max_pitch)  # fmt: skip
         if math.isinf(out[R_T_LIFTOFF]) and not math.isinf(t_lift):
             out[R_T_LIFTOFF] = t_lift
             out[R_LIFT_EDGE] = 1.0 if phase == 2 else 2.0
         if math.isinf(out[R_T_NO_RETURN]):
             if fell:
-                out[R_T_NO_RETURN] = _crossing(t_prev, dt, g_fell, abs(y[2]) - max_pitch)
-            elif phase == 2 and xc > xb:
-                out[R_T_NO_RETURN] = max(t_lift, _crossing(t_prev, dt, g_fwd, xc - xb))
-            elif front_up and xc < xa:
-                out[R_T_NO_RETURN] = max(t_lift, _crossing(t_prev, dt, g_back, xa - xc))
+                out[R_T_NO_RETURN] = _when(_G_FELL, g_last[3], g[3], step, mp, yp, ks, yd, pos,
+                                           edges, x0, max_pitch)  # fmt: skip
+            elif phase == 2 and g[1] > 0.0:
+                beyond = _when(_G_FWD, g_last[1], g[1], step, mp, yp, ks, yd, pos, edges, x0,
+                               max_pitch)  # fmt: skip
+                out[R_T_NO_RETURN] = max(t_lift, beyond)
+            elif front_up and g[2] > 0.0:
+                beyond = _when(_G_BACK, g_last[2], g[2], step, mp, yp, ks, yd, pos, edges, x0,
+                               max_pitch)  # fmt: skip
+                out[R_T_NO_RETURN] = max(t_lift, beyond)
         if fell or t >= horizon:
             break
-        g_rear, g_front = edges[0, 1] - x0, edges[1, 1] - x0
-        g_fwd, g_back, g_fell = xc - xb, xa - xc, abs(y[2]) - max_pitch
+        g_front, g_fwd, g_back, g_fell = g
+        if out[R_STEPS] > 0.0:
+            if phase != step_phase:
+                # new coordinates: the last step's final stage no longer applies
+                deriv_hold(mp, hp, y, phase, u, ks[0], ws)
+            else:
+                for i in range(y.shape[0]):
+                    ks[0][i] = ks[6][i]  # first same as last
         while True:
             h = min(h, horizon - t)
             err = dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol)
             if err <= 1.0 or h <= MIN_STEP:
                 break
             h = next_step(h, err, False, max_step)
-        t_prev = t
+        # the rear edge through the springs' natural length: the pivot switches there
+        sign = 1.0 if phase == 1 else -1.0
+        g1 = sign * _event_value(_G_REAR, mp, yn, phase, pos, edges, x0, max_pitch)
+        theta = 1.0
+        if g1 > 0.0:
+            g0 = sign * _event_value(_G_REAR, mp, y, phase, pos, edges, x0, max_pitch)
+            if g0 < 0.0:  # (a start already across switches at the step's end)
+                theta = _locate(_G_REAR, sign, mp, y, h, ks, 1.0, g0, g1, phase, yd, pos,
+                                edges, x0, max_pitch)  # fmt: skip
+                dp5_dense(y, h, ks, theta, yn)
+        t_prev, h_step, theta_end, step_phase = t, h, theta, phase
         # the last step lands on the horizon exactly, whatever the round-off of the others
-        t = horizon if horizon - (t + h) < 1e-9 * horizon else t + h
+        if theta == 1.0 and horizon - (t + h) < 1e-9 * horizon:
+            t = horizon
+        else:
+            t += theta * h
         for i in range(y.shape[0]):
+            yp[i] = y[i]
             y[i] = yn[i]
-            ks[0][i] = ks[6][i]
         out[R_STEPS] += 1.0
-        new_phase, _ = contact_events(mp, hp, DRIVE_VALVES, CONTACT_COMPLIANT, t, y, phase,
-                                      sched_t, sched_v, aux, False)  # fmt: skip
-        if new_phase != phase:
-            # new coordinates: the carried-over derivative no longer applies
-            phase = new_phase
-            deriv_hold(mp, hp, y, phase, u, ks[0], ws)
+        if g1 > 0.0:
+            phase, _ = switch_phase(mp, y[0:5], y[5:10], phase)
         h = next_step(h, err, True, max_step)
 
 

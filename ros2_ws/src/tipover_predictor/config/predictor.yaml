@@ -9,7 +9,7 @@ tipover_predictor:
     rate_hz: 50.0             # [Hz] prediction cycle rate (/tipover/margin rate)
     stale_s: 0.2              # [s] joint state or pitch older than this gives STALE
     deadman_s: 0.2            # [s] a valve command older than this counts as neutral
-    rollout_max_step_s: 0.05  # [s] longest rollout step (adaptive, error-controlled below it)
+    rollout_max_step_s: 0.1   # [s] longest rollout step (adaptive, error-controlled below it)
     rollout_rtol: 1.0e-6      # [1] relative error tolerance of the rollout integration
     band_every: 3             # cycles between two rollouts of the parameter hypotheses
     payload_band: 0.05        # [1] half-width of the payload hypotheses around a given payload

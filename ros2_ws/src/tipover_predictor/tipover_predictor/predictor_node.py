@@ -38,7 +38,7 @@ _CONFIG = {  # MonitorConfig key: (default, description)
     "stale_s": (0.2, "input age that gives STALE [s]"),
     "deadman_s": (0.2, "valve command age that counts as neutral [s]"),
     "payload_kg": (-1.0, "payload [kg]; negative or NaN: estimated online"),
-    "rollout_max_step_s": (0.05, "longest rollout integration step [s]"),
+    "rollout_max_step_s": (0.1, "longest rollout integration step [s]"),
     "rollout_rtol": (1e-6, "relative error tolerance of the rollout integration [1]"),
     "band_every": (3, "cycles between two hypothesis rollouts"),
     "payload_band": (0.05, "half-width of the payload hypotheses around a given payload [1]"),
