@@ -460,12 +460,11 @@ def _csv_value(v: Any) -> str:
     return str(convert.stamp_to_ns(v)) if hasattr(v, "nanosec") else repr(v)
 
 
-def _write_csv(path: Path, cycles: list[Cycle], t0: float) -> None:
+def _write_csv(path: Path, cycles: list[Cycle], margins: list[Any], t0: float) -> None:
     with path.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["t", "stamp", "level_name", "reason", *(name for name, _ in _MARGIN_FIELDS)])
-        for c in cycles:
-            msg = convert.stability_margin(c.out, c.time)
+        for c, msg in zip(cycles, margins, strict=True):
             w.writerow(
                 [
                     repr(c.time - t0),
@@ -574,15 +573,18 @@ def evaluate_bag(
     summary = summarize(
         [c.time for c in cycles], [int(c.out.level) for c in cycles], truth, sum(skipped.values())
     )
+    # each cycle's margin message, built once for the bag and the CSV
+    wanted = output is not None or csv_path is not None
+    margins = [convert.stability_margin(c.out, c.time) for c in cycles] if wanted else []
     if output is not None:
-        _write_bag(Path(output), cycles, settings)
+        _write_bag(Path(output), cycles, margins, settings)
     if csv_path is not None:
-        _write_csv(Path(csv_path), cycles, summary.t0)
+        _write_csv(Path(csv_path), cycles, margins, summary.t0)
     return Evaluation(summary, cycles, dict(skipped), predictor.incomplete,
                       predictor.joints_missing, predictor.replayed)  # fmt: skip
 
 
-def _write_bag(path: Path, cycles: list[Cycle], settings: Settings) -> None:
+def _write_bag(path: Path, cycles: list[Cycle], margins: list[Any], settings: Settings) -> None:
     store = project_typestore()
     margin_type = PROJECT_TOPICS[MARGIN_TOPIC][0]
     alert_type = PROJECT_TOPICS[ALERT_TOPIC][0]
@@ -590,12 +592,8 @@ def _write_bag(path: Path, cycles: list[Cycle], settings: Settings) -> None:
         for topic in (MARGIN_TOPIC, ALERT_TOPIC):
             msgtype, profile = PROJECT_TOPICS[topic]
             w.add_topic(topic, msgtype, [qos_dict(profile)])
-        for c in cycles:
-            w.write_message(
-                MARGIN_TOPIC,
-                from_ros(convert.stability_margin(c.out, c.time), margin_type, store),
-                c.log_ns,
-            )
+        for c, margin in zip(cycles, margins, strict=True):
+            w.write_message(MARGIN_TOPIC, from_ros(margin, margin_type, store), c.log_ns)
             if c.alert:
                 w.write_message(
                     ALERT_TOPIC,
