@@ -113,6 +113,41 @@ def test_recorded_inputs_give_the_view_the_node_had(short_bag, tmp_path):
     assert by_stamp != reference  # the stamp rule saw the late commands later
 
 
+def test_recorded_inputs_of_a_stamp_are_its_joint_cycles_not_a_stale_timers(short_bag, tmp_path):
+    """A STALE timer margin that shares a joint cycle's stamp does not replace its inputs.
+
+    On simulated time a node running behind fires its STALE timer at a clock reading equal to
+    a joint state's stamp, with newer inputs than that joint state's cycle had; written after
+    the cycle's margin here, and before it in a second bag. The replay keeps the cycle's.
+    """
+    import dataclasses
+
+    from tipover_core.alerts import AlertLevel
+    from tipover_predictor.bags.evaluate import evaluate_bag, recorded_inputs
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_predictor.bags.writer import BagWriter
+
+    reference = _outputs(evaluate_bag(short_bag, inputs="recorded"))
+    for name, offset in (("after", 1_000_000), ("before", -1_000_000)):
+        with BagReader(short_bag) as r, BagWriter(tmp_path / name) as w:
+            for topic, t in r.topics.items():
+                w.add_topic(topic, t.msgtype, t.offered_qos)
+            margins = [m for m in r.messages(["/tipover/margin"])]
+            victim = margins[len(margins) // 2]
+            msg = r.decode(victim)
+            newer = dataclasses.replace(msg.input_pitch_stamp, sec=msg.input_pitch_stamp.sec + 1)
+            timer = dataclasses.replace(msg, level=int(AlertLevel.STALE), input_pitch_stamp=newer)
+            for m in r.messages():
+                w.write(m.topic, m.data, m.log_ns)
+            w.write("/tipover/margin", r.store.serialize_cdr(timer, victim.msgtype),
+                    victim.log_ns + offset)  # fmt: skip
+        with BagReader(tmp_path / name) as r:
+            got = recorded_inputs(r)
+        with BagReader(short_bag) as r:
+            assert got == recorded_inputs(r), name
+        assert _outputs(evaluate_bag(tmp_path / name, inputs="recorded")) == reference, name
+
+
 def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, caplog):
     from tipover_predictor.bags.evaluate import evaluate_bag
 

@@ -4,12 +4,15 @@ The rollouts integrate the full model (hydraulics included) for seconds ahead. A
 must be as short as the stiffest moment of the run allows: a chamber whose pressure mode has a
 real eigenvalue near -900 1/s (a cylinder at a stop, a spool closing on a moving load) needs
 steps of a few milliseconds, while most of a run has nothing faster than about -100 1/s. With
-the embedded error estimate the step follows the dynamics: short where a chamber is stiff,
-up to the caller's ``max_step`` elsewhere.
+the embedded error estimate the step follows the dynamics: short where a chamber is stiff or
+the motion changes fast, up to the caller's ``max_step`` elsewhere. Accuracy, not stiffness,
+sets most steps: implicit methods at the same tolerances take about as many
+(``bench/bench_integrators.py``).
 
-:func:`dp5_attempt` tries one step and returns its error norm; :func:`next_step` is the usual
-controller. Errors are measured per component against :data:`ATOL` plus ``rtol`` times the
-component's size, in the root-mean-square norm (Hairer, Nørsett & Wanner, *Solving Ordinary
+:func:`dp5_attempt` tries one step and returns its error norm, :func:`dp5_dense` interpolates
+within it (for events) and :func:`next_step` is the usual controller. Errors are measured per
+component against :data:`ATOL` plus ``rtol`` times the component's size, in the
+root-mean-square norm (Hairer, Nørsett & Wanner, *Solving Ordinary
 Differential Equations I*, II.4).
 """
 

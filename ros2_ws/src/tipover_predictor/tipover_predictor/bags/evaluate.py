@@ -177,11 +177,23 @@ def recorded_inputs(reader: BagReader) -> dict[int, tuple[int, int, int, int]]:
     if topic is None or not topic.count or MARGIN_TOPIC in reader.undecodable:
         why = reader.undecodable.get(MARGIN_TOPIC, "none in the bag")
         raise BagError(reader.path, f"inputs=recorded needs the live {MARGIN_TOPIC} ({why})")
-    out = {}
+    out: dict[int, tuple[int, int, int, int]] = {}
+    stale: set[int] = set()  # stamps whose entry is a STALE margin's
     for m in reader.messages([MARGIN_TOPIC]):
         msg = reader.decode(m)
+        key = convert.stamp_to_ns(msg.header.stamp)
+        is_stale = msg.level == AlertLevel.STALE
+        # On simulated time the node's STALE timer can fire at a clock reading equal to a joint
+        # state's stamp (a node running behind its inputs): the joint state's cycle, which
+        # the replay looks up, keeps the stamp's inputs.
+        if key in out and (is_stale or key not in stale):
+            continue
+        if is_stale:
+            stale.add(key)
+        else:
+            stale.discard(key)
         try:
-            out[convert.stamp_to_ns(msg.header.stamp)] = (
+            out[key] = (
                 convert.stamp_to_ns(msg.input_pitch_stamp),
                 convert.stamp_to_ns(msg.input_boom_valve_stamp),
                 convert.stamp_to_ns(msg.input_stick_valve_stamp),
