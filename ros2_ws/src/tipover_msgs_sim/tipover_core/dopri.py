@@ -55,7 +55,8 @@ _P72, _P73, _P74 = 40617522 / 29380423, -110615467 / 29380423, 69997945 / 293804
 
 MIN_STEP = 2e-3
 """Shortest step [s]; a step this short is accepted whatever its error estimate. It bounds a
-rollout's cost (at most ``horizon / MIN_STEP`` steps) for a real-time cycle, and the loop's
+rollout's cost for a real-time cycle (at most ``horizon / MIN_STEP`` steps, twice that with
+the steps that the rollout cuts at a pivot switch, :mod:`tipover_core.rollout`), and the loop's
 termination even on a state that has gone non-finite. Dormand–Prince is stable at 2 ms down
 to real eigenvalues of about -1,650 1/s, beyond the stiffest chamber mode of the scenarios
 (near -910 1/s); where the error control alone would go shorter, the rollouts still agree

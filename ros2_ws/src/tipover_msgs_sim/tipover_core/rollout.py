@@ -243,7 +243,11 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         theta = 1.0
         if g1 > 0.0:
             g0 = sign * _event_value(_G_REAR, mp, y, phase, pos, edges, x0, max_pitch)
-            if g0 < 0.0:  # (a start already across switches at the step's end)
+            # (a start already across switches at the step's end, and so does the step after
+            # a cut: an edge that grazes the springs' length again and again cannot make the
+            # steps shorter than the floor twice in a row, and a rollout stays within
+            # 2 horizon / MIN_STEP steps)
+            if g0 < 0.0 and theta_end == 1.0:
                 theta = _locate(_G_REAR, sign, mp, y, h, ks, 1.0, g0, g1, phase, yd, pos,
                                 edges, x0, max_pitch)  # fmt: skip
                 dp5_dense(y, h, ks, theta, yn)
