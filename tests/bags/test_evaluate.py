@@ -148,6 +148,48 @@ def test_recorded_inputs_of_a_stamp_are_its_joint_cycles_not_a_stale_timers(shor
         assert _outputs(evaluate_bag(tmp_path / name, inputs="recorded")) == reference, name
 
 
+def test_cycles_the_node_did_not_answer_are_reported_and_do_not_run_ahead(short_bag, tmp_path):
+    """A node that ran behind: no margins for 0.1 s, then one whose valve inputs are older.
+
+    The cycles it did not answer are reported. The replay runs them with the bag's view, but
+    not beyond what the node had at its next answer, so that answer's inputs are the node's
+    (not reported as missing from the bag).
+    """
+    import dataclasses
+
+    from tipover_predictor.bags.evaluate import evaluate_bag
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_predictor.bags.writer import BagWriter
+
+    with BagReader(short_bag) as r, BagWriter(tmp_path / "behind") as w:
+        for topic, t in r.topics.items():
+            w.add_topic(topic, t.msgtype, t.offered_qos)
+        dropped, first_after, window = [], None, None
+        for m in r.messages():
+            t = (m.log_ns - r.start_ns) * 1e-9
+            if m.topic == "/tipover/margin" and 1.5 <= t < 1.6:
+                msg = r.decode(m)
+                window = window or msg  # the node's view when it fell behind
+                dropped.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+                continue
+            if m.topic == "/tipover/margin" and t >= 1.6 and first_after is None:
+                # its answer after the gap: the valve commands since then not taken yet
+                first_after = dataclasses.replace(
+                    r.decode(m), input_boom_valve_stamp=window.input_boom_valve_stamp,
+                    input_stick_valve_stamp=window.input_stick_valve_stamp,
+                )  # fmt: skip
+                w.write(m.topic, r.store.serialize_cdr(first_after, m.msgtype), m.log_ns)
+                continue
+            w.write(m.topic, m.data, m.log_ns)
+    ev = evaluate_bag(tmp_path / "behind", inputs="recorded")
+    assert len(dropped) == 5 and ev.unanswered == pytest.approx(dropped, abs=1e-6)
+    assert not ev.incomplete
+    after = next(c for c in ev.cycles if c.time > dropped[-1])
+    assert after.out.inputs.boom == pytest.approx(
+        window.input_boom_valve_stamp.sec + window.input_boom_valve_stamp.nanosec * 1e-9, abs=1e-6
+    )
+
+
 def test_recorded_inputs_missing_from_the_bag_are_reported(short_bag, tmp_path, caplog):
     from tipover_predictor.bags.evaluate import evaluate_bag
 

@@ -2,11 +2,13 @@
 
 The simulator and the scenario player wait until the predictor, the recorder and (for the
 valve commands) the simulator hear them; the live margins are then replayed offline with the
-recorded inputs, with no cycle lacking an input.
+recorded inputs, with no cycle lacking an input, bit for bit up to any stretch the node did
+not answer (it ran behind and dropped joint states).
 """
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -48,7 +50,13 @@ def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_dom
     assert ev.joints_missing is None
     c = compare_with_recorded(bag, ev.cycles)
     assert c.recorded > 4.0 * 50 * 0.8 and ev.replayed >= c.recorded
-    assert c.matched == c.recorded and c.level_differs == 0, c
+    assert c.matched == c.recorded, c
+    # A node that ran behind dropped joint states that the bag holds (seen once under CI load:
+    # 12 cycles, 0.22 s unanswered); its payload estimate then lags the replay's, so the run
+    # is compared bit for bit up to there.
+    cut = ev.unanswered[0] if ev.unanswered else math.inf
+    c = compare_with_recorded(bag, [cycle for cycle in ev.cycles if cycle.time < cut])
+    assert c.matched >= 10 and c.level_differs == 0, (c, ev.unanswered)
     # bit for bit but for the rare cycle whose IMU sample the node's executor took in another
     # order than the recorder logged it (seen in 2 of 12 runs, one cycle, its input stamp only)
-    assert c.identical >= 0.99 * c.recorded, c
+    assert c.identical >= 0.99 * c.matched, c

@@ -88,9 +88,10 @@ _THETA_TOL = 1e-8
 @njit
 def _event_value(kind, mp, y, phase, pos, edges, x0, max_pitch):
     """The event function ``kind`` (``_G_*``) at state ``y`` in ``phase``."""
-    _, _, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
-    if kind == _G_REAR:
+    if kind == _G_REAR:  # checked after every step: the edges alone, not the bodies
+        edge_points(mp, y[0:5], phase, edges)
         return edges[0, 1] - x0
+    _, _, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
     if kind == _G_FRONT:
         return edges[1, 1] - x0
     if kind == _G_FWD:

@@ -30,6 +30,7 @@ bag's ground truth (``/base/state``).
 
 from __future__ import annotations
 
+import bisect
 import csv
 import dataclasses
 import logging
@@ -259,9 +260,12 @@ class OfflinePredictor:
         self._running: tuple[list[_Planned], Future] | None = None
         self._pool: ThreadPoolExecutor | None = None
         self._recorded = recorded
+        self._recorded_stamps = sorted(recorded or ())
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
         self.incomplete: list[float] = []
         """Stamps [s] of the cycles whose recorded inputs the bag does not hold in full."""
+        self.unanswered: list[float] = []
+        """Stamps [s] of due cycles inside the node's run that it did not answer."""
         self.replayed = 0
         """Cycles run with the live node's recorded inputs (the others: the bag's view)."""
         firsts = [v[3] for v in (recorded or {}).values() if v[3] > 0]
@@ -326,16 +330,29 @@ class OfflinePredictor:
         """Hold a pitch or valve message back for the cycles that had it (``recorded``)."""
         self._held[topic].append((convert.stamp_to_ns(msg.header.stamp), log_ns, msg))
 
-    def _release(self, limits: tuple[int, int, int] | None, log_ns: int) -> None:
-        """Hand over the held messages up to the recorded stamps.
+    def _release(self, limits: tuple[int, int, int] | None, log_ns: int, key: int) -> None:
+        """Hand over the held messages up to the recorded stamps of cycle ``key`` [ns].
 
-        Without recorded stamps, those logged up to ``log_ns``.
+        Without recorded stamps (a joint state the node did not answer: it never had it,
+        running behind, or the bag holds no node's margins for it) those logged up to
+        ``log_ns``, but none newer than what the node had at its next answered cycle: handing
+        those over early would put this run ahead of the node there.
         """
+        bound = limits
+        if bound is None:
+            later = bisect.bisect_right(self._recorded_stamps, key)
+            if later < len(self._recorded_stamps):
+                bound = self._recorded[self._recorded_stamps[later]]
         for i, topic in enumerate(self.topics[1:]):
             held = self._held[topic]
-            while held and (held[0][1] <= log_ns if limits is None
-                            else held[0][0] <= limits[i] + _STAMP_SLACK_NS):  # fmt: skip
-                self._take(topic, held.popleft()[2])
+            while held:
+                stamp, logged, msg = held[0]
+                if (limits is None and logged > log_ns) or (
+                    bound is not None and stamp > bound[i] + _STAMP_SLACK_NS
+                ):
+                    break
+                held.popleft()
+                self._take(topic, msg)
 
     def _complete(self, limits: tuple[int, int, int]) -> bool:
         """Whether the monitor now has the newest inputs the node had.
@@ -380,11 +397,16 @@ class OfflinePredictor:
         if not m.cycle_due(fields[0]):
             return []
         if self._recorded is not None:
-            # the live node's view where it answered this stamp; else the bag's up to here
-            # keyed like the node's margin header: the joint stamp through float seconds
-            # (which can move it by a few hundred ns at epoch times)
-            limits = self._recorded.get(convert.stamp_to_ns(convert.s_to_stamp(fields[0])))
-            self._release(limits, log_ns)
+            # the live node's view where it answered this stamp, else the bag's up to here
+            # (bounded by the node's next view); keyed like the node's margin header: the
+            # joint stamp through float seconds (which can move it by a few hundred ns at
+            # epoch times)
+            key = convert.stamp_to_ns(convert.s_to_stamp(fields[0]))
+            limits = self._recorded.get(key)
+            self._release(limits, log_ns, key)
+            stamps = self._recorded_stamps
+            if limits is None and stamps and stamps[0] < key < stamps[-1]:
+                self.unanswered.append(fields[0])
             if limits is not None:
                 self.replayed += 1
                 if not self._complete(limits):
@@ -465,6 +487,9 @@ class Evaluation:
     """``inputs="recorded"``: how long [s] before the bag's first joint state the node's was."""
     replayed: int = 0
     """``inputs="recorded"``: cycles that got the live node's inputs."""
+    unanswered: list[float] = field(default_factory=list)
+    """``inputs="recorded"``: stamps [s] of the cycles due inside the node's run that it did
+    not answer: it never had their joint states (it ran behind and its queue dropped them)."""
 
 
 def _csv_value(v: Any) -> str:
@@ -575,6 +600,13 @@ def evaluate_bag(
             "outputs, and later ones that remember them, can differ from the node's",
             bag, len(predictor.incomplete), predictor.incomplete[0], predictor.incomplete[-1],
         )  # fmt: skip
+    if predictor.unanswered:
+        log.warning(
+            "%s: the node did not answer %d cycle(s) between %.3f s and %.3f s (it ran behind "
+            "its inputs and dropped their joint states): the payload estimate of this run "
+            "remembers joint states the node never had, and later cycles can differ",
+            bag, len(predictor.unanswered), predictor.unanswered[0], predictor.unanswered[-1],
+        )  # fmt: skip
     for topic, n in skipped.items():
         log.warning(
             "%s: skipped %d %s message(s): %s", bag, n, topic, predictor.first_reason[topic]
@@ -593,7 +625,8 @@ def evaluate_bag(
     if csv_path is not None:
         _write_csv(Path(csv_path), cycles, margins, summary.t0)
     return Evaluation(summary, cycles, dict(skipped), predictor.incomplete,
-                      predictor.joints_missing, predictor.replayed)  # fmt: skip
+                      predictor.joints_missing, predictor.replayed,
+                      predictor.unanswered)  # fmt: skip
 
 
 def _write_bag(path: Path, cycles: list[Cycle], margins: list[Any], settings: Settings) -> None:
