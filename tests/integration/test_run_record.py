@@ -36,6 +36,8 @@ valves:
 def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_domain_id: int):
     from tipover_predictor.bags.compare import compare_with_recorded
     from tipover_predictor.bags.evaluate import evaluate_bag
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_sim import convert
 
     scenario, bag = tmp_path / "short_move.yaml", tmp_path / "bag"
     scenario.write_text(_SCENARIO)
@@ -48,6 +50,15 @@ def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_dom
     ev = evaluate_bag(bag, inputs="recorded")
     assert not ev.incomplete, f"{len(ev.incomplete)} cycles lacked inputs\n{run.stdout}"
     assert ev.joints_missing is None
+    # the node's answers from its first joint state on (the predictor's start gate): the
+    # inputs of every cycle its payload estimate took are recorded
+    with BagReader(bag) as r:
+        first = next(m for m in (r.decode(x) for x in r.messages(["/tipover/margin"]))
+                     if m.input_first_joint_stamp.sec)  # fmt: skip
+    late = convert.stamp_to_ns(first.header.stamp) - convert.stamp_to_ns(
+        first.input_first_joint_stamp
+    )
+    assert late <= 20_000_000, f"the bag's answers start {late * 1e-9:.3f} s late"
     c = compare_with_recorded(bag, ev.cycles)
     assert c.recorded > 4.0 * 50 * 0.8 and ev.replayed >= c.recorded
     assert c.matched == c.recorded, c

@@ -1,8 +1,8 @@
-"""The start gates of the scenario player and the simulator.
+"""The start gates of the scenario player, the simulator and the predictor.
 
 Each waits for ``min_subscribers`` on its topics (the valve commands; the joint states and the
-IMU), so that a recorder hears every message the predictor does, and after ``wait_s`` starts
-with one.
+IMU; the margins), so that a recorder hears every message the predictor does and every answer
+it gives, and after ``wait_s`` starts with one.
 """
 
 from __future__ import annotations
@@ -74,3 +74,37 @@ def test_simulator_starts_at_once_by_default(probe):
         got = _listen(probe, "simulator")
         assert probe.spin_until(lambda: any(got), 2.0), "the simulator did not publish"
         assert node._stepper.t > 0.25  # its time ran before anyone listened
+
+
+@pytest.mark.parametrize("second_listener", [True, False], ids=["two", "one"])
+def test_predictor_takes_inputs_once_its_margins_have_their_audience(probe, second_listener):
+    from rclpy.parameter import Parameter
+
+    from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_predictor.predictor_node import PredictorNode
+    from tipover_sim import qos
+
+    wait_s = 1.5
+    gate = [Parameter("min_subscribers", value=2), Parameter("wait_s", value=wait_s)]
+    node = PredictorNode(context=probe.node.context, parameter_overrides=gate)
+    probe.executor.add_node(node)
+    try:
+
+        def subscribed() -> bool:
+            return probe.node.count_subscribers("/joint_states") > 0
+
+        probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+        probe.spin_for(0.5)
+        assert not subscribed(), "took inputs with one subscriber of its margins of two"
+        started = time.monotonic()
+        if second_listener:
+            probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+        assert probe.spin_until(subscribed, wait_s + 2.0), "never took inputs"
+        waited = time.monotonic() - started
+        if second_listener:
+            assert waited < 0.5 * wait_s
+        else:
+            assert waited > 0.5 * wait_s
+    finally:
+        probe.executor.remove_node(node)
+        node.destroy_node()

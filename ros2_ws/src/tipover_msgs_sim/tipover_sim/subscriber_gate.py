@@ -4,7 +4,8 @@ A DDS publisher's first messages reach only the subscriptions already matched wi
 scenario player and the simulator therefore hold their start until each of their topics has
 ``min_subscribers`` subscribers (``tipover run`` counts the predictor, the simulator for the
 valve commands, and with ``--record`` the recorder, so that the bag holds every input the
-predictor had). If that takes longer than
+predictor had), and the predictor holds its inputs until its margins have theirs (with
+``--record``: the recorder and the launcher's status line). If that takes longer than
 ``wait_s``, they start anyway with at least one subscriber (a warning says so); with
 ``min_subscribers`` 0 they start at once.
 """

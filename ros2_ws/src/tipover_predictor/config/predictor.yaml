@@ -16,6 +16,8 @@ tipover_predictor:
     suspension_band: 0.3      # [1] relative stiffness and damping drop of the soft hypothesis
     pitch_source: imu         # imu (/base/imu) | base_state (/base/state)
     alert_heartbeat_s: 1.0    # [s] /tipover/alert is republished at least this often
+    min_subscribers: 0        # subscribers of /tipover/margin before taking inputs (tipover run --record: 2)
+    wait_s: 10.0              # [s] then take inputs with one
     thresholds:
       caution_margin: 0.25    # [1] CAUTION below this predicted min moment-margin fraction
       warning_margin: 0.05    # [1] WARNING below this fraction

@@ -186,6 +186,9 @@ def run(args: argparse.Namespace) -> int:
     recorder = 1 if args.record else 0
     simulator = {"scenario": args.scenario, "contact": args.contact, **machine,
                  "min_subscribers": 1 + recorder}  # fmt: skip
+    # with --record the predictor takes inputs once the recorder (and this launcher's status
+    # line) hear its answers, so that the bag holds them from the first
+    predictor = {"min_subscribers": 2 if recorder else 0}
     if sim_time:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
     player = {"scenario": args.scenario, "loop": args.loop, **clock,
@@ -200,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
     children |= {
         "simulator": _start(_node_argv("tipover_sim.simulator_node", simulator), env),
         "predictor": _start(
-            _node_argv("tipover_predictor.predictor_node", {**machine, **clock}), env
+            _node_argv("tipover_predictor.predictor_node", {**machine, **clock, **predictor}), env
         ),
     }
     print(

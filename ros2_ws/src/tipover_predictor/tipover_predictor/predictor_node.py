@@ -8,7 +8,9 @@ same cycles), and a timer on the node clock (simulated with ``use_sim_time``) ru
 cycles while joint states stop. It publishes ``/tipover/margin`` (StabilityMargin, stamped with
 the joint state it answers), ``/tipover/alert`` (TipoverAlert, latched: on every level change
 and every ``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
-``tipover_core.alerts``.
+``tipover_core.alerts``. It takes inputs once ``/tipover/margin`` has ``min_subscribers``
+subscribers (default 0: at once; see :mod:`tipover_sim.subscriber_gate`), so that a recorder
+holds its answers from the first.
 
 Run: ``python -m tipover_predictor.predictor_node --ros-args -p horizon_s:=3.0``.
 """
@@ -18,8 +20,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
@@ -31,6 +35,7 @@ from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert, ValveCommand
 from tipover_sim import convert, qos
 from tipover_sim.node_support import POSITIVE, declare, require, run_node
+from tipover_sim.subscriber_gate import SubscriberGate
 
 _CONFIG = {  # MonitorConfig key: (default, description)
     "horizon_s": (3.0, "prediction horizon [s]"),
@@ -79,21 +84,23 @@ class PredictorNode(Node):
         """The core monitor this node feeds (public for tests and composition)."""
         self.monitor.warm_up()  # compile or load the kernels before the first message
         self._heartbeat = declare(self, "alert_heartbeat_s", 1.0, "alert republish period [s]")
-        msg_type, topic, self._pitch_fields = _PITCH[
-            declare(self, "pitch_source", "imu", "imu | base_state")
-        ]
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
-        self.create_subscription(msg_type, topic, self._on_pitch, qos.STATE)
-        for i, function in enumerate(FUNCTION_NAMES):
-            self.create_subscription(
-                ValveCommand,
-                f"/valves/{function}",
-                lambda msg, i=i: self._on_valve(i, msg),
-                qos.VALVE,
-            )
+        self._pitch_input = _PITCH[declare(self, "pitch_source", "imu", "imu | base_state")]
+        self._pitch_fields = self._pitch_input[2]
         self._pub_margin = self.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
         self._pub_alert = self.create_publisher(TipoverAlert, "/tipover/alert", qos.ALERT)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+        # inputs once the answers have their audience: a recorder then holds every answer
+        # from the first, and with it the inputs the payload estimate took (evaluate --inputs
+        # recorded); the sources wait in turn for this node's subscriptions
+        self._gate = SubscriberGate(
+            self,
+            [self._pub_margin],
+            declare(self, "min_subscribers", 0, "subscribers of /tipover/margin to wait for"),
+            declare(self, "wait_s", 10.0, "then take inputs with one subscriber [s]"),
+        )
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # no /clock runs before the inputs
+        self._gate_timer = self.create_timer(0.02, self._open_inputs, clock=steady)
+        self._open_inputs()
         self._last: MonitorOutput | None = None
         self._last_alert = -math.inf  # node-clock time of the last alert [s]
         self.create_timer(1.0 / self.monitor.config.rate, self._on_cycle)
@@ -119,6 +126,23 @@ class PredictorNode(Node):
             self.monitor.on_pitch(*self._pitch_fields(msg))
         except StateError as err:
             self._reject(err)
+
+    def _open_inputs(self) -> None:
+        """Subscribe to the inputs once the gate opens."""
+        if self._gate_timer is None or not self._gate.check(time.monotonic()):
+            return
+        self.destroy_timer(self._gate_timer)
+        self._gate_timer = None
+        msg_type, topic, _ = self._pitch_input
+        self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
+        self.create_subscription(msg_type, topic, self._on_pitch, qos.STATE)
+        for i, function in enumerate(FUNCTION_NAMES):
+            self.create_subscription(
+                ValveCommand,
+                f"/valves/{function}",
+                lambda msg, i=i: self._on_valve(i, msg),
+                qos.VALVE,
+            )
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
         try:
