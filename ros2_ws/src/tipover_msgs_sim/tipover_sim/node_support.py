@@ -1,4 +1,4 @@
-"""What the tipover nodes share: read-only parameters vetted at start, and their ``main``.
+"""What the tipover nodes share: vetted read-only parameters, valve subscriptions, ``main``.
 
 The nodes read their parameters once, at start (the model is built from them), so every
 parameter is declared read-only; an on-set callback registered before the declarations vets
@@ -19,6 +19,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from tipover_core.errors import TipoverError
+from tipover_core.frames import FUNCTION_NAMES
+from tipover_msgs_sim.msg import ValveCommand
+from tipover_sim import qos
 
 T = TypeVar("T")
 
@@ -34,6 +37,14 @@ def declare(node: Node, name: str, default: T, description: str) -> T:
     """Declare a read-only parameter and return its value (the override, if one was given)."""
     descriptor = ParameterDescriptor(description=description, read_only=True)
     return node.declare_parameter(name, default, descriptor).value
+
+
+def subscribe_valves(node: Node, on_valve: Callable[[int, ValveCommand], None]) -> None:
+    """Subscribe ``on_valve(function, msg)`` to ``/valves/boom`` (0) and ``/valves/stick`` (1)."""
+    for i, function in enumerate(FUNCTION_NAMES):
+        node.create_subscription(
+            ValveCommand, f"/valves/{function}", lambda msg, i=i: on_valve(i, msg), qos.VALVE
+        )
 
 
 def require(rules: Mapping[str, Rule]) -> Callable[[list[Parameter]], SetParametersResult]:

@@ -41,12 +41,7 @@ class ScenarioPlayer(Node):
         self._pubs = [
             self.create_publisher(ValveCommand, f"/valves/{f}", qos.VALVE) for f in FUNCTION_NAMES
         ]
-        self._gate = SubscriberGate(
-            self,
-            self._pubs,
-            declare(self, "min_subscribers", 1, "subscribers per topic before the script starts"),
-            declare(self, "wait_s", 10.0, "then start with one subscriber [s]"),
-        )
+        self._gate = SubscriberGate.declared(self, self._pubs, 1, "per valve topic")
         self._start: float | None = None  # node-clock time of script time 0 [s]
         self.finished = Future()
         self.create_timer(1.0 / rate_hz, self._on_timer)

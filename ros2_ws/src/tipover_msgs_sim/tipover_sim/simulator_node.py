@@ -28,7 +28,7 @@ from tipover_core.scenarios import load_scenario
 from tipover_core.stepper import MachineStepper
 from tipover_msgs_sim.msg import BaseState, HydraulicState, ValveCommand
 from tipover_sim import convert, qos
-from tipover_sim.node_support import POSITIVE, declare, require, run_node
+from tipover_sim.node_support import POSITIVE, declare, require, run_node, subscribe_valves
 from tipover_sim.subscriber_gate import SubscriberGate
 
 _SUSPENSION = ("k_rear", "k_front", "b_rear", "b_front", "natural_length")
@@ -90,19 +90,10 @@ class SimulatorNode(Node):
         self._pub_hydraulics = self.create_publisher(HydraulicState, "/hydraulics/state", qos.STATE)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
         # simulated time starts once the predictor's inputs have their audience
-        self._gate = SubscriberGate(
-            self,
-            [self._pub_joints, self._pub_imu],
-            declare(self, "min_subscribers", 0, "subscribers of joint states and IMU to wait for"),
-            declare(self, "wait_s", 10.0, "then start with one subscriber [s]"),
+        self._gate = SubscriberGate.declared(
+            self, [self._pub_joints, self._pub_imu], 0, "of joint states and IMU"
         )
-        for i, function in enumerate(FUNCTION_NAMES):
-            self.create_subscription(
-                ValveCommand,
-                f"/valves/{function}",
-                lambda msg, i=i: self._on_valve(i, msg),
-                qos.VALVE,
-            )
+        subscribe_valves(self, self._on_valve)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._start: tuple[float, float] | None = None  # (steady s, stamp of t = 0 [s])
         self._published_t = -math.inf  # simulation time of the last published state [s]

@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
+from tipover_sim.node_support import declare
+
 
 class SubscriberGate:
     """Opens once every publisher has ``min_subscribers`` subscribers, or after ``wait_s``.
@@ -37,6 +39,21 @@ class SubscriberGate:
         self._wait_s = wait_s
         self._waiting_since: float | None = None
         self.is_open = min_subscribers <= 0
+
+    @classmethod
+    def declared(cls, node: Node, publishers: Sequence[Publisher], default: int,
+                 audience: str) -> SubscriberGate:  # fmt: skip
+        """The gate with its node parameters declared.
+
+        They are ``min_subscribers`` (default ``default``; ``audience`` says what it counts)
+        and ``wait_s`` (10 s).
+        """
+        return cls(
+            node,
+            publishers,
+            declare(node, "min_subscribers", default, f"subscribers {audience} to wait for"),
+            declare(node, "wait_s", 10.0, "then start with one subscriber [s]"),
+        )
 
     def check(self, now: float) -> bool:
         """Whether the gate is open at ``now`` [s] (it stays open once opened)."""

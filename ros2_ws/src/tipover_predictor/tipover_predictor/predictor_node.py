@@ -29,12 +29,11 @@ from sensor_msgs.msg import Imu, JointState
 
 from tipover_core.alerts import AlertThresholds
 from tipover_core.errors import StateError
-from tipover_core.frames import FUNCTION_NAMES
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert, ValveCommand
 from tipover_sim import convert, qos
-from tipover_sim.node_support import POSITIVE, declare, require, run_node
+from tipover_sim.node_support import POSITIVE, declare, require, run_node, subscribe_valves
 from tipover_sim.subscriber_gate import SubscriberGate
 
 _CONFIG = {  # MonitorConfig key: (default, description)
@@ -92,12 +91,7 @@ class PredictorNode(Node):
         # inputs once the answers have their audience: a recorder then holds every answer
         # from the first, and with it the inputs the payload estimate took (evaluate --inputs
         # recorded); the sources wait in turn for this node's subscriptions
-        self._gate = SubscriberGate(
-            self,
-            [self._pub_margin],
-            declare(self, "min_subscribers", 0, "subscribers of /tipover/margin to wait for"),
-            declare(self, "wait_s", 10.0, "then take inputs with one subscriber [s]"),
-        )
+        self._gate = SubscriberGate.declared(self, [self._pub_margin], 0, "of /tipover/margin")
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # no /clock runs before the inputs
         self._gate_timer = self.create_timer(0.02, self._open_inputs, clock=steady)
         self._open_inputs()
@@ -136,13 +130,7 @@ class PredictorNode(Node):
         msg_type, topic, _ = self._pitch_input
         self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
         self.create_subscription(msg_type, topic, self._on_pitch, qos.STATE)
-        for i, function in enumerate(FUNCTION_NAMES):
-            self.create_subscription(
-                ValveCommand,
-                f"/valves/{function}",
-                lambda msg, i=i: self._on_valve(i, msg),
-                qos.VALVE,
-            )
+        subscribe_valves(self, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
         try:

@@ -593,20 +593,17 @@ def evaluate_bag(
             "%s: the node's payload estimate started from joint states %.3f s before the bag's "
             "first: every cycle can differ from the node's", bag, predictor.joints_missing,
         )  # fmt: skip
-    if predictor.incomplete:
-        log.warning(
-            "%s: %d cycle(s) between %.3f s and %.3f s had inputs the bag does not hold (a "
-            "recorder that started or discovered a publisher later than the node): their "
-            "outputs, and later ones that remember them, can differ from the node's",
-            bag, len(predictor.incomplete), predictor.incomplete[0], predictor.incomplete[-1],
-        )  # fmt: skip
-    if predictor.unanswered:
-        log.warning(
-            "%s: the node did not answer %d cycle(s) between %.3f s and %.3f s (it ran behind "
-            "its inputs and dropped their joint states): the payload estimate of this run "
-            "remembers joint states the node never had, and later cycles can differ",
-            bag, len(predictor.unanswered), predictor.unanswered[0], predictor.unanswered[-1],
-        )  # fmt: skip
+    for stamps, what in (
+        (predictor.incomplete, "had inputs the bag does not hold (a recorder that started or "
+         "discovered a publisher later than the node): their outputs, and later ones that "
+         "remember them, can differ from the node's"),
+        (predictor.unanswered, "went unanswered by the node (it ran behind its inputs and "
+         "dropped their joint states): the payload estimate of this run remembers joint "
+         "states the node never had, and later cycles can differ"),
+    ):  # fmt: skip
+        if stamps:
+            log.warning("%s: %d cycle(s) between %.3f s and %.3f s %s",
+                        bag, len(stamps), stamps[0], stamps[-1], what)  # fmt: skip
     for topic, n in skipped.items():
         log.warning(
             "%s: skipped %d %s message(s): %s", bag, n, topic, predictor.first_reason[topic]
