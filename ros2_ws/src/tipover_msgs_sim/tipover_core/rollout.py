@@ -183,8 +183,9 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     h = max_step
     # the last step: start time, length attempted, fraction of it taken, phase it ran in
     t_prev, h_step, theta_end, step_phase = 0.0, 0.0, 1.0, phase
-    # the event functions at the last step's start (-inf: no step yet)
-    g_front = g_fwd = g_back = g_fell = -math.inf
+    # the event functions at the last step's start: front edge, mass centre beyond the front
+    # edge, behind the rear edge, pitch beyond max_pitch (-inf: no step yet)
+    g_last = (-math.inf, -math.inf, -math.inf, -math.inf)
     while True:
         ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
         if abs(y[2]) > abs(out[R_PEAK_PITCH]):
@@ -197,7 +198,6 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         if lift > out[R_MAX_LIFT]:
             out[R_MAX_LIFT] = lift
         g = (edges[1, 1] - x0, xc - xb, xa - xc, abs(y[2]) - max_pitch)
-        g_last = (g_front, g_fwd, g_back, g_fell)
         step = (t, t_prev, h_step, theta_end, step_phase)
         fell = g[3] > 0.0
         front_up = phase == 1 and g[0] > 0.0
@@ -224,7 +224,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
                 out[R_T_NO_RETURN] = max(t_lift, beyond)
         if fell or t >= horizon:
             break
-        g_front, g_fwd, g_back, g_fell = g
+        g_last = g
         if out[R_STEPS] > 0.0:
             if phase != step_phase:
                 # new coordinates: the last step's final stage no longer applies

@@ -83,8 +83,9 @@ class PredictorNode(Node):
         """The core monitor this node feeds (public for tests and composition)."""
         self.monitor.warm_up()  # compile or load the kernels before the first message
         self._heartbeat = declare(self, "alert_heartbeat_s", 1.0, "alert republish period [s]")
-        self._pitch_input = _PITCH[declare(self, "pitch_source", "imu", "imu | base_state")]
-        self._pitch_fields = self._pitch_input[2]
+        self._pitch_type, self._pitch_topic, self._pitch_fields = _PITCH[
+            declare(self, "pitch_source", "imu", "imu | base_state")
+        ]
         self._pub_margin = self.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
         self._pub_alert = self.create_publisher(TipoverAlert, "/tipover/alert", qos.ALERT)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
@@ -123,13 +124,14 @@ class PredictorNode(Node):
 
     def _open_inputs(self) -> None:
         """Subscribe to the inputs once the gate opens."""
+        # None once opened: a timer call already under way when it was destroyed must not
+        # subscribe a second time (every message would then arrive twice)
         if self._gate_timer is None or not self._gate.check(time.monotonic()):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        msg_type, topic, _ = self._pitch_input
         self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
-        self.create_subscription(msg_type, topic, self._on_pitch, qos.STATE)
+        self.create_subscription(self._pitch_type, self._pitch_topic, self._on_pitch, qos.STATE)
         subscribe_valves(self, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
