@@ -140,6 +140,28 @@ def test_leaving_stale_to_ok_waits_release_time():
     assert levels[32] == OK
 
 
+def test_leaving_stale_to_caution_waits_release_time():
+    """Only WARNING and DANGER are reported at once after STALE; CAUTION waits like OK."""
+    sm = settled()
+    sm.update(2.0, PredictionSummary.invalid("stale"))
+    levels = [sm.update(2.0 + k * DT, summary(margin=0.2)).level for k in range(1, 40)]
+    assert levels[:32] == [STALE] * 32
+    assert levels[32:] == [CAUTION] * 7
+
+
+def test_each_threshold_counts_at_its_value():
+    """A prediction exactly at a threshold raises its level: "5° or more", "5 cm or more"."""
+    th = AlertThresholds()
+    at_rotation = summary(rotation=th.danger_rotation)
+    assert settled().update(1.0 + DT, at_rotation).level == DANGER
+    below = summary(rotation=np.nextafter(th.danger_rotation, 0.0))
+    assert settled().update(1.0 + DT, below).level == OK
+    lift = PredictionSummary(0.6, 1.0, INF, 3.0, 0.0, max_lift=th.warning_lift)
+    assert settled().update(1.0 + DT, lift).level == WARNING
+    low = PredictionSummary(0.6, 1.0, INF, 3.0, 0.0, max_lift=np.nextafter(th.warning_lift, 0.0))
+    assert settled().update(1.0 + DT, low).level == OK
+
+
 @pytest.mark.parametrize(
     "s",
     [

@@ -102,8 +102,12 @@ def test_gravity_is_gradient_of_potential(model, phase):
 
 
 @pytest.mark.parametrize("phase", PHASES)
-def test_suspension_forces_from_spring_potential_and_rayleigh(model, phase):
-    """τ_susp = ∂V_sp/∂q + ∂R/∂q̇ with exact edge heights, both edges compressed."""
+def test_suspension_forces_from_spring_potential_and_rayleigh(phase):
+    """τ_susp = ∂V_sp/∂q + ∂R/∂q̇ with exact edge heights, both edges compressed.
+
+    Rear and front differ in stiffness and damping, so that each edge's pair is its own.
+    """
+    model = LogLoaderModel(k_rear=3e6, k_front=4e6, b_rear=1e5, b_front=2e5)
     s = model.params.suspension
     eps = 1e-7
     rng = np.random.default_rng(6)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -96,6 +98,23 @@ def test_prescribed_motion_rk4_agrees_with_reference_through_liftoff():
     assert np.abs(a.pitch - b.pitch).max() < 2e-4
 
 
+def test_rk4_is_fourth_order_under_a_time_varying_drive():
+    """Halving the step divides the error by 16 while the prescribed arm moves.
+
+    Richardson's estimate (the difference of runs at dt and dt/2) from the boom and stick's
+    motion (5–7 s) up to 6 s, both edges down: a stage evaluated at the wrong time makes the
+    time-varying part first order, which the comparisons with the reference, both within
+    their tolerances at 1 ms, do not see.
+    """
+    model = LogLoaderModel()
+    runs = [simulate(model, _pick_and_place(), 6.0, dt=dt, record_dt=0.02)
+            for dt in (4e-3, 2e-3, 1e-3)]  # fmt: skip
+    assert set(runs[-1].phase.tolist()) == {1}
+    d = [np.abs(a.pitch - b.pitch).max() for a, b in itertools.pairwise(runs)]
+    assert d[1] > 1e-13  # above round-off
+    assert 12.0 < d[0] / d[1] < 20.0, d
+
+
 def test_rigid_contact_base_stays_put_until_an_edge_unloads():
     model = LogLoaderModel()
     res = simulate(model, _pick_and_place(t_move=4.0, dump=(0.9, -2.2)), 10.0, contact="rigid")
@@ -130,3 +149,22 @@ def test_pivot_friction_equals_the_horizontal_momentum_rate():
         _, acc, _ = model.bodies(q, qd, qdd, res.phase[i])
         assert res.friction[i] == pytest.approx(model.masses @ acc[:, 0], rel=1e-6, abs=1e-3)
     assert np.abs(res.friction).max() > 1e3  # the check is not vacuous
+
+
+def test_edge_forces_and_weight_equal_the_vertical_momentum_rate():
+    """The vertical external forces are the two springs and gravity: F_A + F_B - W = Σ m a_y."""
+    model = LogLoaderModel()
+    res = simulate(model, _pick_and_place(), 9.0, record_dt=0.05)
+    weight = model.params.total_mass * model.params.gravity
+    rates = []
+    for i in range(20, res.t.size - 1, 7):
+        if res.phase[i] != res.phase[i + 1]:
+            continue
+        q, qd = res.q[i], res.qd[i]
+        tau = np.zeros(5)
+        tau[3:] = res.torques[i]
+        qdd = model.forward_dynamics(q, qd, tau, res.phase[i])
+        _, acc, _ = model.bodies(q, qd, qdd, res.phase[i])
+        rates.append(model.masses @ acc[:, 1])
+        assert res.edge_forces[i].sum() - weight == pytest.approx(rates[-1], rel=1e-6, abs=1e-3)
+    assert max(np.abs(rates)) > 1e3  # the check is not vacuous

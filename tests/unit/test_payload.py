@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from tipover_core.errors import ModelError
+from tipover_core.estimate import estimate_base
 from tipover_core.model import LogLoaderModel
 from tipover_core.payload import PayloadEstimator, _regressors, pressure_torques
 from tipover_core.scenarios import load_scenario
@@ -185,27 +186,50 @@ def test_estimate_is_bounded():
 
 
 def test_regression_is_rows_four_and_five_of_the_model():
-    # a filter state by hand: the regression must equal the model's M q̈ + C + G for any m
+    """A filter state by hand: the regression equals the model's M q̈ + C + G for any m.
+
+    Base pitches with both edges down, the rear edge up (phase 2), the front edge up, and in
+    the band where only the payload's weight keeps the rear edge down; the heave as
+    ``estimate_base`` gives it.
+    """
     rng = np.random.default_rng(3)
     mass = 3700.0
     model = LogLoaderModel(payload_mass=mass)
     est = PayloadEstimator(model)
-    k1, k2 = model.params.suspension.k_rear, model.params.suspension.k_front
+    s = model.params.suspension
     l3 = model.params.kinematics.edge_distance
-    for _ in range(20):
-        q3, q4, q5 = rng.uniform(-0.005, 0.02), rng.uniform(-0.9, 1.1), rng.uniform(-2.6, -0.35)
+    kappa = s.k_front / (s.k_rear + s.k_front)
+    g = model.params.gravity
+    # the rear edge lifts below this pitch [rad] with the payload, above it only without
+    lift = np.arcsin(-model.params.total_mass * g / (s.k_front * l3))
+    lift_empty = np.arcsin(-(model.params.total_mass - mass) * g / (s.k_front * l3))
+    pitches = np.concatenate(
+        [
+            rng.uniform(-0.005, 0.02, 10),
+            rng.uniform(lift, lift_empty, 5),
+            rng.uniform(-0.05, lift, 5),
+            rng.uniform(0.05, 0.08, 5),
+        ]
+    )
+    phases = []
+    for q3 in pitches:
+        q4, q5 = rng.uniform(-0.9, 1.1), rng.uniform(-2.6, -0.35)
         v, a = rng.normal(0, 0.3, 3), rng.normal(0, 1.0, 3)
-        qq = np.array([0.0, 0.45, q3, q4, q5])
-        qd = np.array([0.0, -k2 / (k1 + k2) * l3 * math.cos(q3) * v[0], *v])
-        qdd = np.array([0.0, -k2 / (k1 + k2) * l3 * (math.cos(q3) * a[0]
-                                                     - math.sin(q3) * v[0] ** 2), *a])  # fmt: skip
-        tau = (model.mass_matrix(qq, 1) @ qdd + model.coriolis(qq, qd, 1)
-               + model.gravity(qq, 1))[3:]  # fmt: skip
+        qq, qd, phase = estimate_base(model.mp, q4, q5, v[1], v[2], q3, v[0])
+        both_down = abs(qd[1]) > 0.0
+        phases.append(2 if phase == 2 else (1 if both_down else 0))
+        qdd = np.array([0.0, 0.0, *a])
+        if both_down:
+            qdd[1] = -kappa * l3 * (math.cos(q3) * a[0] - math.sin(q3) * v[0] ** 2)
+        tau = (model.mass_matrix(qq, phase) @ qdd + model.coriolis(qq, qd, phase)
+               + model.gravity(qq, phase))[3:]  # fmt: skip
         X = np.array([[q3, 0.0], [q4, 0.0], [q5, 0.0], [v[0], a[0]], [v[1], a[1]],
                       [v[2], a[2]], [tau[0], 0.0], [tau[1], 0.0]])  # fmt: skip
         y, phi = np.empty(2), np.empty(2)
         _regressors(est._mp0, est._mp1, X, mass, y, phi)
         np.testing.assert_allclose(phi * mass, y, rtol=1e-9, atol=1e-6)
+    # both edges down (1), rear edge up (2), front edge up (0), each several times
+    assert phases.count(1) >= 10 and phases.count(2) >= 5 and phases.count(0) >= 5, phases
 
 
 @pytest.mark.parametrize("kw", [{"max_mass": 0.0}, {"memory": -1.0}, {"bandwidth": math.nan},

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tipover_core import dopri
 from tipover_core.dopri import ATOL, MIN_STEP, dp5_attempt, dp5_dense, new_dp5_workspace
 from tipover_core.errors import ModelError
 from tipover_core.estimate import estimate_hydraulics
@@ -24,11 +25,16 @@ from tipover_core.integrator import (
 )
 from tipover_core.monitor import Monitor, MonitorConfig
 from tipover_core.params import MP
-from tipover_core.planar import body_positions, body_state
+from tipover_core.planar import body_masses, body_positions, body_state
 from tipover_core.predict import Predictor, Rollout
 from tipover_core.rollout import moment_fractions
 from tipover_core.scenarios import load_scenario
 from tipover_core.simulate import Drive, simulate
+from tipover_core.stability import margins
+
+LIFT_TOL = 1e-3
+"""Agreement [m] of the largest edge lift with the fine run. The rollout scores the end of each
+step, so a lift that peaks between two reads up to 0.4 mm low (the alerts read it in cm)."""
 
 
 @pytest.fixture(scope="module")
@@ -51,10 +57,11 @@ def _jobs(scen, model, res) -> list[Rollout]:
 
 
 def _fine_run_scores(model, q, qd, h, phase, u, horizon):
-    """Min margin, rear and front lift-off times and peak pitch of a fine fixed-step run.
+    """Scores of a fine fixed-step run.
 
-    The machine is run forward by the fixed-step RK4 integrator at 0.25 ms, scored every
-    0.25 ms.
+    Min margin, rear and front lift-off times, peak pitch and the largest edge height above
+    the springs' natural length [m] (0 if none lifts). The machine is run forward by the
+    fixed-step RK4 integrator at 0.25 ms, scored every 0.25 ms.
     """
     drive = Drive("valves", np.array([0.0, horizon + 1.0]), np.array([u, u], dtype=float))
     y0 = np.concatenate([q, qd, h])
@@ -63,7 +70,8 @@ def _fine_run_scores(model, q, qd, h, phase, u, horizon):
     margin = min(min(moment_fractions(model.mp, res.q[k], int(res.phase[k]), *work)[:2])
                  for k in range(res.t.size))  # fmt: skip
     peak = res.pitch[np.argmax(np.abs(res.pitch))]
-    return margin, res.liftoff_time(), res.front_liftoff_time(), peak
+    lift = max(0.0, res.edge_heights.max() - model.params.suspension.natural_length)
+    return margin, res.liftoff_time(), res.front_liftoff_time(), peak, lift
 
 
 def _scenario_states(name: str, every_s: float):
@@ -107,6 +115,50 @@ def test_the_rollout_derivative_is_the_simulators_bit_for_bit(run):
         assert pos.tobytes() == full.tobytes()
 
 
+def test_the_rollout_scoring_is_the_stability_modules_moment_margin(run):
+    """``moment_fractions`` against ``stability.margins`` (separate code) on the same bodies.
+
+    Random arm poses and base pitches in both phases, payloads from none to 8 t: the front and
+    rear fractions and the total mass centre, every body's mass included.
+    """
+    model = run[1]
+    rng = np.random.default_rng(5)
+    work = (np.empty((4, 2)), np.empty((4, 2)), np.empty(4))
+    for _ in range(100):
+        mp = model.mp.copy()
+        mp[MP.mpay] = rng.uniform(0.0, 8000.0)
+        phase = int(rng.integers(1, 3))
+        q = np.array([rng.uniform(-0.5, 0.5), rng.uniform(0.40, 0.47), rng.uniform(-0.3, 0.3),
+                      rng.uniform(-0.9, 1.1), rng.uniform(-2.6, -0.35)])  # fmt: skip
+        ff, fr, xc, xa, xb = moment_fractions(mp, q, phase, np.empty((4, 2)), np.empty((2, 2)))
+        body_state(mp, q, np.zeros(5), np.zeros(5), phase, *work)
+        edges = model.edges(q, phase)
+        ref = margins(body_masses(mp), work[0], np.zeros((4, 2)), np.zeros(4), np.zeros(4),
+                      edges[0], edges[1], mp[MP.g])  # fmt: skip
+        assert ff == pytest.approx(ref.moment_fraction_front, rel=1e-12, abs=1e-12)
+        assert fr == pytest.approx(ref.moment_fraction_rear, rel=1e-12, abs=1e-12)
+        assert xc == pytest.approx(ref.com_x, abs=1e-12)
+        assert (xa, xb) == (edges[0, 0], edges[1, 0])
+
+
+def test_the_dormand_prince_tableau_is_scipys():
+    """The step's coefficients against scipy's RK45 (an independent transcription)."""
+    from scipy.integrate._ivp.rk import RK45
+
+    A = np.array([[dopri._A21, 0, 0, 0, 0], [dopri._A31, dopri._A32, 0, 0, 0],
+                  [dopri._A41, dopri._A42, dopri._A43, 0, 0],
+                  [dopri._A51, dopri._A52, dopri._A53, dopri._A54, 0],
+                  [dopri._A61, dopri._A62, dopri._A63, dopri._A64, dopri._A65]])  # fmt: skip
+    np.testing.assert_allclose(A, RK45.A[1:, :5], rtol=1e-15, atol=0)
+    np.testing.assert_allclose([dopri._C2, dopri._C3, dopri._C4, dopri._C5, 1.0], RK45.C[1:],
+                               rtol=1e-15)  # fmt: skip
+    b = [dopri._B1, 0.0, dopri._B3, dopri._B4, dopri._B5, dopri._B6]
+    np.testing.assert_allclose(b, RK45.B, rtol=1e-15, atol=0)
+    # scipy's E is the fourth- minus the fifth-order weights: ours with the opposite sign
+    e = [dopri._E1, 0.0, dopri._E3, dopri._E4, dopri._E5, dopri._E6, dopri._E7]
+    np.testing.assert_allclose(e, -RK45.E, rtol=1e-15, atol=0)
+
+
 def test_dense_output_is_scipys_extension_and_fourth_order_accurate(run):
     """The continuous extension of a rollout step, against scipy's RK45 and a fine run.
 
@@ -147,25 +199,28 @@ def test_adaptive_rollout_agrees_with_a_fine_fixed_step_run():
     Along the tip-over, braking, backward-tip (the stiffest chambers) and creep scenarios,
     both branches, scored by separate code, while the machine has not fallen.
     """
-    compared = lifted = 0
+    compared = lifted = high = 0
     for name in ("pick_and_place", "braking_stop", "backward_tip", "creep_to_limit"):
         for model, q, qd, h, phase, u in _scenario_states(name, 1.5):
             pred = Predictor(model.hp)
             for uu in (u, (0.0, 0.0)):
                 r = pred.branch(model.mp, q, qd, h, phase, uu)
-                margin, t_rear, t_front, peak = _fine_run_scores(model, q, qd, h, phase, uu, 3.0)
+                margin, t_rear, t_front, peak, lift = _fine_run_scores(model, q, qd, h, phase,
+                                                                       uu, 3.0)  # fmt: skip
                 if abs(peak) > 0.5 or abs(r.peak_pitch) > 0.5:
                     continue  # falling: the scores past the point of no return are moot
                 compared += 1
                 assert r.min_margin == pytest.approx(margin, abs=2e-3), (name, uu)
                 assert r.peak_pitch == pytest.approx(peak, abs=1e-3), (name, uu)
+                assert r.max_lift == pytest.approx(lift, abs=LIFT_TOL), (name, uu)
                 t_lift = min(t_rear, t_front)
                 # events are located within the step: to the 0.25 ms grid of the reference
                 assert r.time_to_liftoff == pytest.approx(t_lift, abs=1.5e-3), (name, uu)
                 if np.isfinite(t_lift):
                     lifted += 1
                     assert r.lifted_edge == (1 if t_rear <= t_front else 2)
-    assert compared >= 40 and lifted >= 5, (compared, lifted)
+                    high += lift > 0.05  # lifts the alerts read (AlertThresholds.warning_lift)
+    assert compared >= 40 and lifted >= 5 and high >= 3, (compared, lifted, high)
 
 
 def test_adaptive_rollout_agrees_on_random_poses_rates_and_commands(run):
@@ -184,12 +239,13 @@ def test_adaptive_rollout_agrees_on_random_poses_rates_and_commands(run):
         u = (float(rng.uniform(-1.0, 1.0)), float(rng.uniform(-1.0, 1.0)))
         h = estimate_hydraulics(model.mp, model.hp, q, 1, None, u, 1e6)
         r = pred.branch(model.mp, q, qd, h, 1, u)
-        margin, t_rear, t_front, peak = _fine_run_scores(model, q, qd, h, 1, u, 3.0)
+        margin, t_rear, t_front, peak, lift = _fine_run_scores(model, q, qd, h, 1, u, 3.0)
         if abs(peak) > 0.5 or abs(r.peak_pitch) > 0.5:
             continue
         compared += 1
         assert r.min_margin == pytest.approx(margin, abs=1e-3), u
         assert r.peak_pitch == pytest.approx(peak, abs=1e-3), u
+        assert r.max_lift == pytest.approx(lift, abs=LIFT_TOL), u
         assert r.time_to_liftoff == pytest.approx(min(t_rear, t_front), abs=1.5e-3), u
     assert compared >= 25
 
@@ -262,3 +318,34 @@ def test_monitor_config_reads_the_rollout_settings_and_names_the_old_key():
         MonitorConfig.from_dict({"rollout_dt_s": 0.005})
     with pytest.raises(ModelError, match="rtol"):
         MonitorConfig.from_dict({"rollout_rtol": 0.0})
+
+
+def test_the_hypotheses_bracket_the_nominal_machine_on_the_pessimistic_side(run):
+    """The band's hypotheses: a heavier and a lighter payload, a softer suspension.
+
+    Their parameters, and what they predict from a state of the tip-over run (arm moving,
+    both edges down): the heavier load and the softer springs pitch the base further and
+    leave less margin, the lighter load less and more.
+    """
+    scen, model, res = run
+    cfg = MonitorConfig(payload=model.params.payload_mass)
+    mass, std, mps = Monitor(model, cfg)._parameters()
+    nom, heavy, light, soft = mps["nominal"], mps["heavy"], mps["light"], mps["soft"]
+    assert (std, nom[MP.mpay]) == (0.0, mass)
+    assert light[MP.mpay] < mass < heavy[MP.mpay]
+    for k in (MP.k1, MP.k2, MP.b1, MP.b2):
+        assert soft[k] == pytest.approx((1.0 - cfg.suspension_band) * nom[k], rel=1e-15)
+    others = np.ones(nom.size, bool)
+    others[[MP.mpay, MP.k1, MP.k2, MP.b1, MP.b2]] = False
+    for mp in (heavy, light, soft):
+        assert np.array_equal(mp[others], nom[others])
+    i = int(np.searchsorted(res.t, 9.0))
+    assert res.phase[i] == 1
+    u = scen.valves_at(res.t[i])
+    pred = Predictor(model.hp)
+    r = {name: pred.branch(mp, res.q[i], res.qd[i], res.h[i], 1, u) for name, mp in mps.items()}
+    for worse in ("heavy", "soft"):
+        assert abs(r[worse].peak_pitch) > abs(r["nominal"].peak_pitch), worse
+        assert r[worse].min_margin < r["nominal"].min_margin, worse
+    assert abs(r["light"].peak_pitch) < abs(r["nominal"].peak_pitch)
+    assert r["light"].min_margin > r["nominal"].min_margin

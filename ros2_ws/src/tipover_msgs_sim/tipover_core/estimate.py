@@ -3,9 +3,11 @@
 Sensors give the arm (q4, q5, q̇4, q̇5, joint efforts) and the base pitch and pitch rate. The
 heave (the pivot edge's spring length q2) is not measured; it is taken from the vertical force
 balance of the springs, which holds to the order of the heave acceleration (small: the heave
-mode is stiff and damped). That balance also decides the contact phase: if carrying the weight
-with both edges down would need the rear spring to pull, the rear edge is off the ground and
-the base rotates over the front edge (phase 2).
+mode is stiff and damped). That balance also decides which edges are down: if carrying the
+weight with both edges down would need the rear spring to pull, the rear edge is off the
+ground and the base rotates over the front edge (phase 2); if it would need the front spring
+to pull, the front edge is off the ground (a backward tip, still phase 1) and the rear spring
+alone carries the weight.
 
 The functions take the packed parameter array (``LogLoaderModel.mp`` or a variant of it with
 another payload or suspension), so the monitor can evaluate parameter hypotheses cheaply.
@@ -35,17 +37,22 @@ def estimate_base(
     l3 = mp[MP.ar] + mp[MP.af]
     weight = (mp[MP.m3] + mp[MP.m4] + mp[MP.m5] + mp[MP.mpay]) * mp[MP.g]
     s3, c3 = math.sin(pitch), math.cos(pitch)
+    if -k2 * l3 * s3 > weight:
+        # rear edge up: the front spring alone carries the weight
+        q = np.array([0.0, x0 - weight / k2, pitch, q4, q5])
+        qd = np.array([0.0, 0.0, pitch_rate, qd4, qd5])
+        return q, qd, 2
+    if k1 * l3 * s3 > weight:
+        # front edge up: the rear spring alone carries the weight
+        q = np.array([0.0, x0 - weight / k1, pitch, q4, q5])
+        qd = np.array([0.0, 0.0, pitch_rate, qd4, qd5])
+        return q, qd, 1
     # both edges down: k1 (x0 - q2) + k2 (x0 - q2 - l3 sin q3) = W
     q2 = (k1 * x0 + k2 * (x0 - l3 * s3) - weight) / (k1 + k2)
-    if q2 <= x0:
-        qd2 = -k2 / (k1 + k2) * l3 * c3 * pitch_rate
-        q = np.array([0.0, q2, pitch, q4, q5])
-        qd = np.array([0.0, qd2, pitch_rate, qd4, qd5])
-        return q, qd, 1
-    # rear edge up: the front spring alone carries the weight
-    q = np.array([0.0, x0 - weight / k2, pitch, q4, q5])
-    qd = np.array([0.0, 0.0, pitch_rate, qd4, qd5])
-    return q, qd, 2
+    qd2 = -k2 / (k1 + k2) * l3 * c3 * pitch_rate
+    q = np.array([0.0, q2, pitch, q4, q5])
+    qd = np.array([0.0, qd2, pitch_rate, qd4, qd5])
+    return q, qd, 1
 
 
 def gravity_torques(mp: np.ndarray, q: np.ndarray, phase: int) -> np.ndarray:

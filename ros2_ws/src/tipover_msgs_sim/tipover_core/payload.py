@@ -11,9 +11,9 @@ evaluations, exact because the terms are affine). The suspension does not act on
 base moves, so ``q`` includes the measured pitch q3, and the heave follows the pitch as in
 :func:`tipover_core.estimate.estimate_base` (the springs' static balance): on both edges
 ``q̇2 = -κ l3 cos q3 q̇3`` and ``q̈2 = -κ l3 (cos q3 q̈3 - sin q3 q̇3²)`` with
-``κ = k_front / (k_rear + k_front)``; with the rear edge off the ground (same rule as there,
-with the estimated payload) the base turns about the front edge and ``q̇2 = q̈2 = 0``. ``q1``
-and ``q2`` themselves do not enter rows q4, q5.
+``κ = k_front / (k_rear + k_front)``; with an edge off the ground (same rule as there, with
+the estimated payload) the base turns about the other edge and ``q̇2 = q̈2 = 0`` (the rear edge
+up: phase 2, about the front edge). ``q1`` and ``q2`` themselves do not enter rows q4, q5.
 
 **Accelerations and delay.** No accelerations are measured. Every input channel (q3, q4, q5,
 q̇3, q̇4, q̇5, τ4, τ5) passes through the same causal, critically damped second-order low-pass
@@ -134,11 +134,12 @@ def _regressors(mp0, mp1, X, mass, y, phi):
     qdd[2], qdd[3], qdd[4] = a3, X[4, 1], X[5, 1]
     l3 = mp0[_AR] + mp0[_AF]
     s3, c3 = math.sin(q3), math.cos(q3)
-    # estimate_base's rule: the rear edge is up when both edges down would need the rear
-    # spring to pull, i.e. when the front spring alone carries the weight
+    # estimate_base's rule: an edge is up when both edges down would need its spring to
+    # pull, i.e. when the other spring alone carries the weight (the rear edge up: phase 2);
+    # one spring alone holds the pivot edge still
     weight = (mp0[_M3] + mp0[_M4] + mp0[_M5] + mass) * mp0[_G]
     phase = 2 if -mp0[_K2] * l3 * s3 > weight else 1
-    if phase == 1:
+    if phase == 1 and mp0[_K1] * l3 * s3 <= weight:
         kappa = mp0[_K2] / (mp0[_K1] + mp0[_K2])
         qd[1] = -kappa * l3 * c3 * v3
         qdd[1] = -kappa * l3 * (c3 * a3 - s3 * v3 * v3)
