@@ -134,25 +134,12 @@ def test_rigid_contact_tips_over_the_front_edge_and_lands():
     assert np.all(rigid.pitch[rigid.phase == 2] <= 1e-12)
 
 
-def test_pivot_friction_equals_the_horizontal_momentum_rate():
-    """The only horizontal external force is the pivot's friction: F = Σ m a_x."""
-    model = LogLoaderModel()
-    drive = _pick_and_place()
-    res = simulate(model, drive, 9.0, record_dt=0.05)
-    for i in range(20, res.t.size - 1, 7):
-        if res.phase[i] != res.phase[i + 1]:
-            continue
-        q, qd = res.q[i], res.qd[i]
-        tau = np.zeros(5)
-        tau[3:] = res.torques[i]
-        qdd = model.forward_dynamics(q, qd, tau, res.phase[i])
-        _, acc, _ = model.bodies(q, qd, qdd, res.phase[i])
-        assert res.friction[i] == pytest.approx(model.masses @ acc[:, 0], rel=1e-6, abs=1e-3)
-    assert np.abs(res.friction).max() > 1e3  # the check is not vacuous
+def test_external_forces_equal_the_momentum_rate():
+    """Newton on the whole machine: Σ m a = the pivot's friction (x) and F_A + F_B - W (y).
 
-
-def test_edge_forces_and_weight_equal_the_vertical_momentum_rate():
-    """The vertical external forces are the two springs and gravity: F_A + F_B - W = Σ m a_y."""
+    The only horizontal external force is the friction that holds the pivot edge; the vertical
+    ones are the two edge springs and the weight.
+    """
     model = LogLoaderModel()
     res = simulate(model, _pick_and_place(), 9.0, record_dt=0.05)
     weight = model.params.total_mass * model.params.gravity
@@ -165,6 +152,7 @@ def test_edge_forces_and_weight_equal_the_vertical_momentum_rate():
         tau[3:] = res.torques[i]
         qdd = model.forward_dynamics(q, qd, tau, res.phase[i])
         _, acc, _ = model.bodies(q, qd, qdd, res.phase[i])
-        rates.append(model.masses @ acc[:, 1])
-        assert res.edge_forces[i].sum() - weight == pytest.approx(rates[-1], rel=1e-6, abs=1e-3)
-    assert max(np.abs(rates)) > 1e3  # the check is not vacuous
+        rates.append(model.masses @ acc)
+        assert res.friction[i] == pytest.approx(rates[-1][0], rel=1e-6, abs=1e-3)
+        assert res.edge_forces[i].sum() - weight == pytest.approx(rates[-1][1], rel=1e-6, abs=1e-3)
+    assert np.all(np.abs(rates).max(axis=0) > 1e3)  # neither check is vacuous
