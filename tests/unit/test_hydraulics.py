@@ -409,6 +409,24 @@ def test_hydraulic_power_in_exceeds_mechanical_power_out_when_lifting():
     assert checked >= 10
 
 
+def test_end_stop_cushion_stops_the_loaded_boom_with_its_documented_damping():
+    """Full spool into the boom's upper stop with the 5-t payload: the cushion gives.
+
+    ``hydraulics.yaml`` documents a damping ratio of about 0.1 for the loaded boom, which
+    rebounds at exp(-πζ/√(1 - ζ²)) = 0.73 of the impact speed; the oil in the chambers damps
+    a little more. Without the cushion's damping the rebound would be 0.97. The stop penetrates
+    less than the documented 9 mm.
+    """
+    y = rk4(BOOM_RIG, BOOM_RIG.rest_state(0.9), [(0.0, 1.0)], 2.0, 1e-3)
+    c = PARAMS.boom
+    s = np.array([cylinder_state(HP, 0, q)[0] for q in y[:, 0]]) - c.retracted_length
+    k = int(np.argmax(s > c.stroke))
+    assert k > 0 and y[k, 1] > 0.2  # it reached the stop, moving
+    restitution = -y[k:, 1].min() / y[k, 1]
+    assert 0.6 < restitution < 0.8
+    assert 0.0 < s.max() - c.stroke < 0.009
+
+
 # ------------------------------------------------------------------------------- numba off
 
 
