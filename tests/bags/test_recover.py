@@ -76,7 +76,15 @@ def test_truncated_file_recovers_up_to_the_last_complete_chunk(tmp_path, cut):
     assert (tmp_path / "bag/bag_0.mcap.damaged").read_bytes() == data[:size]
 
 
-def test_corrupt_chunk_is_skipped_and_named(tmp_path, caplog):
+# where a chunk is overwritten: inside its compressed records, or its zstd frame's magic
+# number (the records start after the chunk's opcode, length, times, sizes, CRC and the
+# compression name "zstd")
+_DAMAGE_AT = {"records": lambda c: c.chunk_start_offset + c.chunk_length // 2,
+              "zstd frame header": lambda c: c.chunk_start_offset + 49 + len("zstd")}  # fmt: skip
+
+
+@pytest.mark.parametrize("where", sorted(_DAMAGE_AT))
+def test_corrupt_chunk_is_skipped_and_named(tmp_path, caplog, where):
     from tipover_predictor.bags.errors import BagError
     from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.recover import recover
@@ -87,8 +95,10 @@ def test_corrupt_chunk_is_skipped_and_named(tmp_path, caplog):
     with mcap.open("rb") as f:
         chunk = make_reader(f).get_summary().chunk_indexes[5]
     data = bytearray(mcap.read_bytes())
-    middle = chunk.chunk_start_offset + chunk.chunk_length // 2
-    data[middle : middle + 8] = b"\xff" * 8  # inside the compressed records
+    at = _DAMAGE_AT[where](chunk)
+    if where == "zstd frame header":
+        assert data[at : at + 4] == b"\x28\xb5\x2f\xfd"  # the frame's magic number
+    data[at : at + 8] = b"\xff" * 8
     mcap.write_bytes(bytes(data))
     with BagReader(tmp_path / "bag") as r, pytest.raises(BagError, match=r"bag_0\.mcap: corrupt"):
         list(r.messages())

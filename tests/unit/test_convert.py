@@ -115,6 +115,25 @@ def test_imu_signs_follow_rep103(cv, at_rest, model):
     assert (q3, q3_rate) == pytest.approx((0.2, 0.3))
 
 
+@pytest.mark.parametrize(("roll", "yaw"), [(0.0, 0.0), (0.3, 0.7), (-0.5, -2.5)])
+def test_pitch_from_an_imu_rolled_and_yawed(cv, roll, yaw):
+    """The pitch of the orientation R = Rz(yaw) Ry(pitch) Rx(roll), whatever the roll and yaw."""
+    from sensor_msgs.msg import Imu
+
+    pitch = -0.2  # REP-103: nose up, core q3 = +0.2
+    h = [0.5 * a for a in (roll, pitch, yaw)]
+    cr, sr, cp, sp, cy, sy = (f(a) for a in h for f in (math.cos, math.sin))
+    msg = Imu()
+    o = msg.orientation
+    o.x = sr * cp * cy - cr * sp * sy
+    o.y = cr * sp * cy + sr * cp * sy
+    o.z = cr * cp * sy - sr * sp * cy
+    o.w = cr * cp * cy + sr * sp * sy
+    nose = _rotation(o.x, o.y, o.z, o.w) @ np.array([1.0, 0.0, 0.0])
+    assert nose[2] == pytest.approx(math.sin(0.2))  # the quaternion is the one meant
+    assert cv.pitch_from_imu(msg)[1] == pytest.approx(0.2, abs=1e-12)
+
+
 def test_base_state_pitch_sign_and_heave_rate(cv, model, moving):
     """The heave rate from the kinematics matches the heave's change between two snapshots."""
     before = moving.snapshot()

@@ -9,6 +9,7 @@ import pytest
 
 from tipover_core.integrator import NY
 from tipover_core.model import LogLoaderModel
+from tipover_core.scenarios import load_scenario
 from tipover_core.simulate import Drive, simulate
 
 
@@ -126,12 +127,28 @@ def test_rigid_contact_base_stays_put_until_an_edge_unloads():
 
 
 def test_rigid_contact_tips_over_the_front_edge_and_lands():
+    """The valve-driven pick-and-place on rigid ground: it tips, then lands back where it was.
+
+    Landing maps the coordinates back from the front edge to the rear one: the base is at
+    rest in its original place again (q1, q2, q3 of phase 0 are all zero).
+    """
     model = LogLoaderModel()
-    start, dump = (0.9, -2.2), (0.2, -0.8)
-    t_move = 2.0
-    rigid = simulate(model, _pick_and_place(start, dump, t_move), 12.0, contact="rigid")
-    assert 2 in set(rigid.phase.tolist())
+    sc = load_scenario("pick_and_place")
+    rigid = sc.run(model, contact="rigid")
     assert np.all(rigid.pitch[rigid.phase == 2] <= 1e-12)
+    phases = rigid.phase.tolist()
+    lands = [i for i in range(1, len(phases)) if phases[i - 1] == 2 and phases[i] == 0]
+    assert phases.index(2) < lands[0]  # it tipped, and landed
+    assert np.abs(rigid.q[rigid.phase == 0, :3]).max() < 1e-9
+
+
+def test_rigid_contact_rk4_agrees_with_reference_through_liftoff():
+    model = LogLoaderModel()
+    a = simulate(model, _pick_and_place(), 7.0, contact="rigid")
+    b = simulate(model, _pick_and_place(), 7.0, contact="rigid", method="reference")
+    assert np.isfinite(b.liftoff_time())
+    assert a.liftoff_time() == pytest.approx(b.liftoff_time(), abs=0.011)
+    assert np.abs(a.pitch - b.pitch).max() < 2e-4
 
 
 def test_external_forces_equal_the_momentum_rate():

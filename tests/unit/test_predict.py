@@ -7,6 +7,8 @@ branches at neutral spools) change no result.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -26,7 +28,16 @@ from tipover_core.integrator import (
 from tipover_core.monitor import Monitor, MonitorConfig
 from tipover_core.params import MP
 from tipover_core.planar import body_masses, body_positions, body_state
-from tipover_core.predict import Predictor, Rollout
+from tipover_core.predict import (
+    BRANCH_HOLD,
+    BRANCH_STOP,
+    BranchResult,
+    Predictor,
+    Rollout,
+    combine,
+    pessimistic,
+    spread,
+)
 from tipover_core.rollout import moment_fractions
 from tipover_core.scenarios import load_scenario
 from tipover_core.simulate import Drive, simulate
@@ -349,3 +360,40 @@ def test_the_hypotheses_bracket_the_nominal_machine_on_the_pessimistic_side(run)
         assert r[worse].min_margin < r["nominal"].min_margin, worse
     assert abs(r["light"].peak_pitch) < abs(r["nominal"].peak_pitch)
     assert r["light"].min_margin > r["nominal"].min_margin
+
+
+def _result(**kw) -> BranchResult:
+    base = dict(min_margin=0.5, time_to_liftoff=np.inf, time_to_no_return=np.inf,
+                peak_pitch=0.01, lifted_edge=0, max_lift=0.0, steps=10)  # fmt: skip
+    return BranchResult(**{**base, **kw})
+
+
+def test_the_worse_branch_decides_and_a_tie_goes_to_holding():
+    """Worse is sooner past the point of no return, then larger pitch, lift, less margin."""
+    hold, stop = _result(), _result()
+    assert combine(hold, stop, 3.0).branch == BRANCH_HOLD
+    order = [_result(peak_pitch=-0.02), _result(max_lift=0.1), _result(min_margin=0.4)]
+    for worse in order:
+        assert combine(_result(), worse, 3.0).branch == BRANCH_STOP
+        assert combine(worse, _result(), 3.0).branch == BRANCH_HOLD
+    # the point of no return outweighs pitch, pitch outweighs lift, lift outweighs margin
+    ranked = [_result(time_to_no_return=2.0), _result(peak_pitch=0.3),
+              _result(max_lift=0.2, peak_pitch=0.01), _result(min_margin=-1.0)]  # fmt: skip
+    for a, b in itertools.pairwise(ranked):
+        assert combine(b, a, 3.0).worst is a
+
+
+def test_the_pessimistic_side_takes_each_worst_score():
+    results = [_result(peak_pitch=0.05, min_margin=0.3),
+               _result(peak_pitch=-0.08, time_to_liftoff=1.5, max_lift=0.06, lifted_edge=1),
+               _result(time_to_no_return=2.5, lifted_edge=2, steps=5)]  # fmt: skip
+    p = pessimistic(results)
+    assert p.peak_pitch == -0.08  # by magnitude, sign kept
+    assert (p.min_margin, p.time_to_liftoff, p.time_to_no_return) == (0.3, 1.5, 2.5)
+    assert (p.max_lift, p.steps) == (0.06, 25)
+    assert p.lifted_edge == 2  # the edge of the worst rollout
+
+
+def test_the_spread_of_hypotheses_is_infinite_when_one_is():
+    assert spread([0.2, 0.5, 0.3]) == pytest.approx(0.3)
+    assert spread([1.0, np.inf]) == np.inf
