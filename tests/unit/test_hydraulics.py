@@ -427,6 +427,49 @@ def test_end_stop_cushion_stops_the_loaded_boom_with_its_documented_damping():
     assert 0.0 < s.max() - c.stroke < 0.009
 
 
+@pytest.mark.parametrize("j", [0, 1])
+def test_end_stop_force_is_every_cylinders_and_only_pushes_back(j):
+    """1 mm beyond either end of the stroke, at rest and without pressure: n k_e 1 mm."""
+    from scipy.optimize import brentq
+
+    c = CYLINDERS[j]
+    hp = HP
+    other = BOOM_FIXED_STICK if j == 0 else STICK_FIXED_BOOM
+    lo, hi = c.joint_range
+    for end, beyond in ((c.stroke + 1e-3, 1.0), (-1e-3, -1.0)):
+
+        def past(q, end=end):
+            return cylinder_state(hp, j, q)[0] - c.retracted_length - end
+
+        grid = np.linspace(lo - 0.3, hi + 0.3, 601)
+        vals = [past(q) for q in grid]
+        k = next(i for i in range(600) if vals[i] * vals[i + 1] < 0.0)
+        q = brentq(past, grid[k], grid[k + 1], xtol=1e-14)
+        _, arm = cylinder_state(hp, j, q)
+        joints = (q, other) if j == 0 else (other, q)
+        tau = joint_torques(hp, np.zeros(NH), *joints, 0.0, 0.0)[j]
+        want = -beyond * c.cylinders * c.end_stiffness * 1e-3 * arm
+        assert tau == pytest.approx(want, rel=1e-6)
+        # moving out of the stop fast, the damper would pull: the cushion gives nothing then
+        qd = -beyond * 0.5 / arm
+        rates = (qd, 0.0) if j == 0 else (0.0, qd)
+        tau = joint_torques(hp, np.zeros(NH), *joints, *rates)[j]
+        sd = arm * qd
+        friction = -(
+            c.cylinders * c.viscous_friction * sd
+            + c.cylinders * c.coulomb_friction * math.tanh(sd / c.friction_velocity)
+        )
+        assert tau == pytest.approx(friction * arm, rel=1e-9)
+
+
+def test_commands_beyond_full_spool_are_full_spool():
+    """A command outside [-1, 1] is clipped before the spool's lag: a full spool stays put."""
+    hdot = np.empty(NH)
+    h = np.array([1.0, 1e7, 1e6, -1.0, 1e6, 1e7])
+    hydraulics_rhs(HP, h, np.array([2.0, -3.0]), 0.3, -1.5, 0.0, 0.0, hdot)
+    assert (hdot[0], hdot[3]) == (0.0, 0.0)
+
+
 # ------------------------------------------------------------------------------- numba off
 
 

@@ -173,3 +173,15 @@ def test_external_forces_equal_the_momentum_rate():
         assert res.friction[i] == pytest.approx(rates[-1][0], rel=1e-6, abs=1e-3)
         assert res.edge_forces[i].sum() - weight == pytest.approx(rates[-1][1], rel=1e-6, abs=1e-3)
     assert np.all(np.abs(rates).max(axis=0) > 1e3)  # neither check is vacuous
+
+
+def test_stepper_rejects_bad_valve_commands_and_keeps_the_last():
+    from tipover_core.errors import StateError
+    from tipover_core.stepper import MachineStepper
+
+    stepper = MachineStepper(LogLoaderModel(), 0.9, -2.2)
+    stepper.set_valves([0.5, -0.2])
+    for bad in ([1.5, 0.0], [0.0, np.nan], [0.1]):
+        with pytest.raises(StateError, match="valve commands"):
+            stepper.set_valves(bad)
+    assert stepper.valves.tolist() == [0.5, -0.2]
