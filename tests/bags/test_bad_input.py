@@ -153,24 +153,24 @@ def test_unknown_message_types(short_bag, tmp_path, caplog):
     assert ev.summary.cycles == 151
 
 
-def test_broken_joint_state_schema(short_bag, tmp_path):
-    """A schema that does not match its type hash is not decoded (no silently wrong fields)."""
+def _with_schema_edit(short_bag, dest, schema, old: bytes, new: bytes):
+    """A copy of ``short_bag`` at ``dest`` whose ``schema`` definition has ``old`` → ``new``.
+
+    The messages' bytes stay as they are, so the schema no longer matches its type hash.
+    """
     from mcap.reader import make_reader
     from mcap.writer import Writer
 
-    from tipover_predictor.bags.errors import BagError
-    from tipover_predictor.bags.evaluate import evaluate_bag
-
     src = next(short_bag.glob("*.mcap"))
-    (tmp_path / "wrong").mkdir()
-    with src.open("rb") as fin, (tmp_path / "wrong/wrong_0.mcap").open("wb") as fout:
+    dest.mkdir()
+    with src.open("rb") as fin, (dest / f"{dest.name}_0.mcap").open("wb") as fout:
         reader = make_reader(fin)
         summary = reader.get_summary()
         w = Writer(fout)
         w.start(profile="ros2")
         ids = {}
         for sid, s in summary.schemas.items():
-            data = s.data.replace(b"float64[] velocity", b"float32[] velocity")
+            data = s.data.replace(old, new) if s.name == schema else s.data
             ids[sid] = w.register_schema(s.name, s.encoding, data)
         chans = {
             cid: w.register_channel(c.topic, c.message_encoding, ids[c.schema_id], c.metadata)
@@ -179,8 +179,35 @@ def test_broken_joint_state_schema(short_bag, tmp_path):
         for _, channel, m in reader.iter_messages():
             w.add_message(chans[channel.id], m.log_time, m.data, m.publish_time)
         w.finish()
+    return dest
+
+
+def test_broken_joint_state_schema(short_bag, tmp_path):
+    """A schema that does not match its type hash is not decoded (no silently wrong fields)."""
+    from tipover_predictor.bags.errors import BagError
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    bag = _with_schema_edit(short_bag, tmp_path / "wrong", "sensor_msgs/msg/JointState",
+                            b"float64[] velocity", b"float32[] velocity")  # fmt: skip
     with pytest.raises(BagError, match=r"cannot decode /joint_states: .*type hash"):
-        evaluate_bag(tmp_path / "wrong")
+        evaluate_bag(bag)
+
+
+def test_undecodable_imu_takes_the_pitch_from_the_base_state(short_bag, tmp_path, caplog):
+    """An IMU topic that cannot be decoded gives way to /base/state, with a warning.
+
+    That is ``--pitch-source auto``; before, only a run of STALE cycles could follow.
+    """
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    bag = _with_schema_edit(short_bag, tmp_path / "imu", "sensor_msgs/msg/Imu",
+                            b"float64[9] orientation_covariance",
+                            b"float32[9] orientation_covariance")  # fmt: skip
+    ev = evaluate_bag(bag, output=None)
+    assert ev.summary.cycles == 151
+    assert "/base/imu" in caplog.text
+    stale = [c for c in ev.cycles if c.out.level.name == "STALE"]
+    assert len(stale) < 30, stale[-1].out.reason  # the alerts' start-up only
 
 
 def test_joint_missing_from_every_joint_state(short_bag, tmp_path):

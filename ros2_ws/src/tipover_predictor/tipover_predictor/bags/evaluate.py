@@ -453,8 +453,11 @@ def resolve_pitch_source(reader: BagReader, requested: str) -> str:
             )
         return requested
     for name, (topic, _) in PITCH_SOURCES.items():
-        if topic in reader.topics and topic not in reader.undecodable:
+        if topic not in reader.topics:
+            continue
+        if topic not in reader.undecodable:
             return name
+        log.warning("%s: no pitch from %s: %s", reader.path, topic, reader.undecodable[topic])
     raise BagError(
         reader.path, f"has neither {IMU_TOPIC} nor {BASE_TOPIC} to take the base pitch from"
     )
