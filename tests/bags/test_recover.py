@@ -11,6 +11,9 @@ from bag_helpers import assert_fields_equal, sample_messages
 pytestmark = pytest.mark.ros
 
 N = 200
+CHUNKS = 19
+"""Chunks of the N messages, 10 ms apart, with ``flush_s=0.1``: a chunk closes with its first
+message 0.1 s or more after its first one, so each holds 11."""
 
 
 def _bag(path: Path) -> tuple[Path, list]:
@@ -58,6 +61,7 @@ def test_truncated_file_recovers_up_to_the_last_complete_chunk(tmp_path, cut):
 
     mcap, sent = _bag(tmp_path / "bag")
     chunks = _chunks(mcap)
+    assert len(chunks) == CHUNKS
     data = mcap.read_bytes()
     size = int(len(data) * cut)
     mcap.write_bytes(data[:size])
@@ -74,6 +78,39 @@ def test_truncated_file_recovers_up_to_the_last_complete_chunk(tmp_path, cut):
     info = yaml.safe_load((tmp_path / "bag/metadata.yaml").read_text())
     assert info["rosbag2_bagfile_information"]["message_count"] == len(got)
     assert (tmp_path / "bag/bag_0.mcap.damaged").read_bytes() == data[:size]
+    # what is lost lies after the last complete chunk
+    kept = max((end for end, _ in chunks if end <= size), default=0)
+    assert 0 <= report.lost_bytes <= size - kept
+
+
+def test_a_split_bag_recovers_every_file_and_counts_them_all(tmp_path):
+    """A recorder killed while writing its fourth file: every file's messages are counted."""
+    from tipover_predictor.bags.metadata import qos_dict
+    from tipover_predictor.bags.recover import recover
+    from tipover_predictor.bags.topics import PROJECT_TOPICS
+    from tipover_predictor.bags.types import from_ros, project_typestore
+    from tipover_predictor.bags.writer import BagWriter
+
+    store = project_typestore()
+    msgtype, profile = PROJECT_TOPICS["/joint_states"]
+    with BagWriter(tmp_path / "bag", flush_s=0.1, split_s=0.5) as w:
+        w.add_topic("/joint_states", msgtype, [qos_dict(profile)])
+        for i in range(N):
+            msg = from_ros(sample_messages(i)["/joint_states"], msgtype, store)
+            w.write_message("/joint_states", msg, i * 10_000_000)
+    files = sorted((tmp_path / "bag").glob("*.mcap"))
+    assert len(files) == 4
+    data = files[-1].read_bytes()
+    files[-1].write_bytes(data[: len(data) // 2])
+    (tmp_path / "bag/metadata.yaml").unlink()
+    reports = recover(tmp_path / "bag")
+    got = _decoded(tmp_path / "bag")
+    assert 3 * N // 4 < len(got) < N and sum(r.messages for r in reports) == len(got)
+    info = yaml.safe_load((tmp_path / "bag/metadata.yaml").read_text())
+    info = info["rosbag2_bagfile_information"]
+    (topic,) = info["topics_with_message_count"]
+    assert topic["message_count"] == info["message_count"] == len(got)
+    assert sum(f["message_count"] for f in info["files"]) == len(got)
 
 
 # where a chunk is overwritten: inside its compressed records, or its zstd frame's magic

@@ -217,6 +217,45 @@ def test_split_by_size_and_duration(tmp_path):
             assert [m.log_ns for m in msgs] == sorted(m.log_ns for m in msgs)
     spans = [f["duration"]["nanoseconds"] for f in info["files"]]
     assert max(spans) < 0.5e9
+    # by time: samples every 10 ms (topic j at +j ns), a new file every 0.1 s of log time
+    info = yaml.safe_load((tmp_path / "by_time" / "metadata.yaml").read_text())
+    info = info["rosbag2_bagfile_information"]
+    files = info["files"]
+    assert [f["message_count"] for f in files] == [90] * 4
+    assert [f["starting_time"]["nanoseconds_since_epoch"] for f in files] == [0, 1e8, 2e8, 3e8]
+    assert [f["duration"]["nanoseconds"] for f in files] == [90_000_008] * 4
+    assert info["starting_time"]["nanoseconds_since_epoch"] == 0
+    assert info["duration"]["nanoseconds"] == 390_000_008
+
+
+def test_log_times_out_of_order_span_the_file_from_the_earliest(tmp_path):
+    from tipover_predictor.bags.writer import BagWriter
+
+    with BagWriter(tmp_path / "bag") as w:
+        w.add_topic("/valves/boom", "tipover_msgs_sim/msg/ValveCommand")
+        for log_ns in (50, 10, 30):
+            w.write("/valves/boom", b"\x00\x01\x00\x00" + bytes(16), log_ns)
+    info = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())
+    info = info["rosbag2_bagfile_information"]
+    for span in (info, info["files"][0]):
+        assert span["starting_time"]["nanoseconds_since_epoch"] == 10
+        assert span["duration"]["nanoseconds"] == 40
+
+
+def test_publish_time_is_kept_apart_from_the_log_time(tmp_path):
+    from mcap.reader import make_reader
+
+    from tipover_predictor.bags.writer import BagWriter
+
+    with BagWriter(tmp_path / "bag") as w:
+        w.add_topic("/valves/boom", "tipover_msgs_sim/msg/ValveCommand")
+        for k in range(3):
+            w.write("/valves/boom", b"\x00\x01\x00\x00" + bytes(16), 1000 * k + 10,
+                    publish_ns=1000 * k + 5)  # fmt: skip
+        w.write("/valves/boom", b"\x00\x01\x00\x00" + bytes(16), 4000)
+    with next((tmp_path / "bag").glob("*.mcap")).open("rb") as f:
+        times = [(m.log_time, m.publish_time) for _, _, m in make_reader(f).iter_messages()]
+    assert times == [(10, 5), (1010, 1005), (2010, 2005), (4000, 4000)]
 
 
 def test_refuses_an_existing_bag_and_undeclared_topics(tmp_path):

@@ -116,8 +116,23 @@ def test_paper_trends_hold_on_the_generated_data(built):
             strict=True,
         )
     )
-    assert verdicts["softer_less_stable"] in ("REPRODUCED", "PARTLY")
-    assert verdicts["rigid_overestimates"] == "REPRODUCED"
+    assert verdicts == {
+        "softer_less_stable": "REPRODUCED", "less_damping_less_stable": "PARTLY",
+        "stiffness_over_damping": "REPRODUCED", "rigid_overestimates": "REPRODUCED",
+        "coupled_pitch_at_5s": "REPRODUCED", "tips_and_recovers": "REPRODUCED",
+    }  # fmt: skip
+    # the leads are the ground truth's lift-off minus the monitor's first WARNING
+    for table in (t, read_csv(out / CSV["map"])):
+        for lift, warn, lead in zip(table["liftoff_s"], table["first_warning_s"],
+                                    table["warning_lead_s"], strict=True):  # fmt: skip
+            if math.isfinite(lift) and math.isfinite(warn):
+                assert lead == pytest.approx(lift - warn, abs=1e-6)
+    # the rated load is RATED_FRACTION (0.75) of the static tipping load, map and load chart
+    # (the CSV keeps 4 decimals)
+    for name in ("map", "chart"):
+        table = read_csv(out / CSV[name])
+        rated = 0.75 * np.asarray(table["static_tipping_load_kg"])
+        np.testing.assert_allclose(table["rated_load_kg"], rated, atol=1e-3)
     # the stability map: heavier payloads rotate the base more at every reach
     m = read_csv(out / CSV["map"])
     for r in set(m["reach_m"]):

@@ -74,3 +74,9 @@ def test_a_payload_override_applies_to_a_scenario_task(pooled):
     nominal = pooled.results[-1]["scalars"]
     assert (lighter["payload"], nominal["payload"]) == (3000.0, 5000.0)
     assert lighter["peak_rotation_deg"] < nominal["peak_rotation_deg"]
+
+
+def test_a_repeated_case_is_computed_once():
+    twice = run_cases([CASES[0], CASES[0]], executor="serial", progress=False)
+    assert twice.computed == 1 and len(twice.results) == 2
+    np.testing.assert_equal(twice.results[0]["scalars"], twice.results[1]["scalars"])
