@@ -184,3 +184,29 @@ def test_cli_wiring(tmp_path):
     )
     assert args.payload == (0.0, 4000.0, 8000.0) and args.k == (1.75e6, 3.5e6)
     assert args.scheduler == "tcp://127.0.0.1:8786" and callable(args.func)
+
+
+def test_stiffness_matters_more_only_by_the_stated_factor(built):
+    """'Matters more' needs a change of rotation STRONGER (5) times the damping's."""
+    import copy
+
+    from tipover_predictor.studies.claims import STRONGER, judge
+
+    out, _, _ = built
+    base = read_csv(out / CSV["cases"])
+
+    def verdict(k_effect: float) -> str:
+        t = copy.deepcopy(base)
+        for i in range(len(t["case"])):
+            if t["contact"][i] != "compliant":
+                continue
+            k, b = t["k_N_per_m"][i], t["b_Ns_per_m"][i]
+            # 1° from halving to doubling the damping, k_effect° for the stiffness
+            bump = {0.5 * K_NOMINAL: k_effect, 0.5 * B_NOMINAL: 1.0}
+            t["peak_rotation_deg"][i] = 10.0 + bump.get(k if b == B_NOMINAL else b, 0.0)
+        (claim,) = [c for c in judge(t) if c.key == "stiffness_over_damping"]
+        return claim.verdict
+
+    assert verdict(1.01 * STRONGER) == "REPRODUCED"
+    assert verdict(0.6 * STRONGER) == "PARTLY"
+    assert verdict(0.5) == "NOT REPRODUCED"

@@ -6,6 +6,8 @@ results.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -80,3 +82,31 @@ def test_a_repeated_case_is_computed_once():
     twice = run_cases([CASES[0], CASES[0]], executor="serial", progress=False)
     assert twice.computed == 1 and len(twice.results) == 2
     np.testing.assert_equal(twice.results[0]["scalars"], twice.results[1]["scalars"])
+
+
+def test_a_case_monitors_up_to_half_a_second_after_lift_off_or_the_motion_s_end(monkeypatch):
+    """The monitor runs until lift-off + 0.5 s, or until the arm's last command has changed.
+
+    A drive's motion ends where its value last changes (7 s for a 5–7 s move), not at the
+    start of that change.
+    """
+    from tipover_core.simulate import Drive
+    from tipover_predictor.studies import cases
+
+    move = Drive("prescribed", np.array([0.0, 5.0, 7.0, 30.0]),
+                 np.array([[0.9, -2.2], [0.9, -2.2], [0.2, -0.8], [0.2, -0.8]]))  # fmt: skip
+    assert cases._motion_end(move) == 7.0
+    still = Drive("prescribed", np.array([0.0, 30.0]), np.array([[0.9, -2.2], [0.9, -2.2]]))
+    assert cases._motion_end(still) == 0.0
+    ends = []
+    real = cases.monitor_simulation
+
+    def spy(monitor, result, *args, **kwargs):
+        ends.append(float(result.t[-1]))
+        return real(monitor, result, *args, **kwargs)
+
+    monkeypatch.setattr(cases, "monitor_simulation", spy)
+    out = cases.evaluate_case(Case("paper", monitor_hz=50.0))
+    lift = out["scalars"]["liftoff"]
+    assert math.isfinite(lift)
+    assert ends == [pytest.approx(lift + cases.MONITOR_LEAD_WINDOW, abs=0.011)]
