@@ -19,10 +19,33 @@ import math
 
 import numpy as np
 
+from tipover_core._jit import njit
 from tipover_core.errors import StateError
 from tipover_core.hydraulics import holding_pressures
 from tipover_core.params import MP
 from tipover_core.planar import dynamics_terms
+
+EDGES_DOWN, REAR_UP, FRONT_UP = 0, 1, 2
+"""What the springs' static balance says of the edges (:func:`lifted_edge`)."""
+
+_K1, _K2, _AR, _AF = MP.k1, MP.k2, MP.ar, MP.af
+
+
+@njit
+def lifted_edge(mp, sin_pitch, weight):
+    """Which edge the springs' static balance lifts: ``EDGES_DOWN``, ``REAR_UP`` or ``FRONT_UP``.
+
+    An edge is up when carrying ``weight`` [N] with both edges down would need its spring to
+    pull at a base pitch of ``asin(sin_pitch)`` (nose up): the other spring then carries it
+    alone. The payload estimate (:mod:`tipover_core.payload`) applies the same rule with its
+    estimated payload.
+    """
+    l3 = mp[_AR] + mp[_AF]
+    if -mp[_K2] * l3 * sin_pitch > weight:
+        return REAR_UP
+    if mp[_K1] * l3 * sin_pitch > weight:
+        return FRONT_UP
+    return EDGES_DOWN
 
 
 def estimate_base(
@@ -37,16 +60,13 @@ def estimate_base(
     l3 = mp[MP.ar] + mp[MP.af]
     weight = (mp[MP.m3] + mp[MP.m4] + mp[MP.m5] + mp[MP.mpay]) * mp[MP.g]
     s3, c3 = math.sin(pitch), math.cos(pitch)
-    if -k2 * l3 * s3 > weight:
-        # rear edge up: the front spring alone carries the weight
-        q = np.array([0.0, x0 - weight / k2, pitch, q4, q5])
+    lifted = lifted_edge(mp, s3, weight)
+    if lifted != EDGES_DOWN:
+        # the other edge's spring alone carries the weight; the rear edge up is phase 2
+        k = k2 if lifted == REAR_UP else k1
+        q = np.array([0.0, x0 - weight / k, pitch, q4, q5])
         qd = np.array([0.0, 0.0, pitch_rate, qd4, qd5])
-        return q, qd, 2
-    if k1 * l3 * s3 > weight:
-        # front edge up: the rear spring alone carries the weight
-        q = np.array([0.0, x0 - weight / k1, pitch, q4, q5])
-        qd = np.array([0.0, 0.0, pitch_rate, qd4, qd5])
-        return q, qd, 1
+        return q, qd, 2 if lifted == REAR_UP else 1
     # both edges down: k1 (x0 - q2) + k2 (x0 - q2 - l3 sin q3) = W
     q2 = (k1 * x0 + k2 * (x0 - l3 * s3) - weight) / (k1 + k2)
     qd2 = -k2 / (k1 + k2) * l3 * c3 * pitch_rate

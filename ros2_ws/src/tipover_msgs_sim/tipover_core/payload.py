@@ -71,6 +71,7 @@ import numpy as np
 
 from tipover_core._jit import njit
 from tipover_core.errors import ModelError
+from tipover_core.estimate import EDGES_DOWN, REAR_UP, lifted_edge
 from tipover_core.hydraulics import cylinder_state
 from tipover_core.model import LogLoaderModel
 from tipover_core.params import MP
@@ -134,12 +135,10 @@ def _regressors(mp0, mp1, X, mass, y, phi):
     qdd[2], qdd[3], qdd[4] = a3, X[4, 1], X[5, 1]
     l3 = mp0[_AR] + mp0[_AF]
     s3, c3 = math.sin(q3), math.cos(q3)
-    # estimate_base's rule: an edge is up when both edges down would need its spring to
-    # pull, i.e. when the other spring alone carries the weight (the rear edge up: phase 2);
-    # one spring alone holds the pivot edge still
-    weight = (mp0[_M3] + mp0[_M4] + mp0[_M5] + mass) * mp0[_G]
-    phase = 2 if -mp0[_K2] * l3 * s3 > weight else 1
-    if phase == 1 and mp0[_K1] * l3 * s3 <= weight:
+    # estimate_base's rule; one spring alone holds the pivot edge still
+    lifted = lifted_edge(mp0, s3, (mp0[_M3] + mp0[_M4] + mp0[_M5] + mass) * mp0[_G])
+    phase = 2 if lifted == REAR_UP else 1
+    if lifted == EDGES_DOWN:
         kappa = mp0[_K2] / (mp0[_K1] + mp0[_K2])
         qd[1] = -kappa * l3 * c3 * v3
         qdd[1] = -kappa * l3 * (c3 * a3 - s3 * v3 * v3)
