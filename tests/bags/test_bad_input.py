@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -260,3 +261,60 @@ def test_bag_without_pitch(short_bag, tmp_path):
     with pytest.raises(BagError, match="pitch_source imu needs /base/imu"):
         evaluate_bag(noimu, settings=Settings(pitch_source="imu"))
     assert evaluate_bag(noimu).summary.cycles == 151  # auto: from /base/state
+
+
+_EXAMPLE = Path(__file__).resolve().parents[2] / "bags" / "pick_and_place"
+
+
+def _one_changed(topic: str, index: int, edit):
+    """A ``change`` for :func:`_copy` that edits message ``index`` of ``topic`` in place."""
+    seen = Counter()
+
+    def change(t, msg):
+        seen[t] += 1
+        if t == topic and seen[t] - 1 == index:
+            edit(msg)
+            return msg
+        return None
+
+    return change
+
+
+def _ahead(msg) -> None:
+    msg.header.stamp.sec += 10_000
+
+
+def _spin(msg) -> None:
+    msg.angular_velocity.y = 1e6
+
+
+def _fast_boom(msg) -> None:
+    msg.velocity = msg.velocity.copy()
+    msg.velocity[0] = 1e6
+
+
+@pytest.mark.parametrize(
+    ("topic", "edit"),
+    [("/base/imu", _spin), ("/joint_states", _fast_boom), ("/joint_states", _ahead),
+     ("/base/imu", _ahead)],
+    ids=["imu rate 1e6", "boom rate 1e6", "joint state 10000 s ahead", "imu 10000 s ahead"],
+)  # fmt: skip
+def test_one_impossible_message_changes_no_alert(tmp_path, topic, edit):
+    """One message at 3 s, out of 25 s of the paper's tip-over: the same alerts as without it.
+
+    An absurd rate used to set the payload estimate to 0 kg for tens of seconds (WARNING
+    0.22 s after lift-off instead of 4.78 s before it); a stamp far ahead made every later
+    input out of order (the evaluation ended at 3 s) or the STALE time negative.
+    """
+    from tipover_predictor.bags.evaluate import evaluate_bag
+
+    clean = evaluate_bag(_EXAMPLE).summary
+    bag = _copy(_EXAMPLE, tmp_path / "one", change=_one_changed(topic, 300, edit))
+    s = evaluate_bag(bag).summary
+    assert s.skipped == 1
+    assert s.first == clean.first
+    assert s.cycles >= clean.cycles - 1
+    # STALE for stale_s (0.2 s) from the bad message, then until 0.5 s of valid input
+    extra = s.time_at_level["STALE"] - clean.time_at_level["STALE"]
+    assert 0.6 <= extra <= 0.75
+    assert s.time_at_level["OK"] == pytest.approx(clean.time_at_level["OK"] - extra, abs=0.05)

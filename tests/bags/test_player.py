@@ -125,6 +125,39 @@ def test_topic_filter_and_start_offset(short_bag, processes, probe):
         assert_fields_equal(a, e)
 
 
+def test_a_looped_replay_restarts_the_predictor(short_bag, processes, probe):
+    """``--loop --clock`` beside a predictor on sim time: each loop starts its stamps again.
+
+    The predictor starts over with them, so every loop gets predictions. Before, the second
+    loop's joint states were all out of order: the node published nothing more, its latched
+    alert still at OK.
+    """
+    from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_sim import qos
+
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    processes.start("predictor", "tipover_predictor.predictor_node", use_sim_time=True)
+    player = processes.start(
+        "player", "tipover_predictor.bags", "play", str(short_bag), "--rate", "2", "--clock",
+        "50", "--inputs-only", "--loop", "--wait-for", "/joint_states",
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    loops: list[list] = [[]]
+    while len(loops) < 4 and time.monotonic() < deadline:  # three whole loops, 1.5 s each
+        probe.executor.spin_once(timeout_sec=0.01)
+        while margins:
+            m = margins.pop(0)[1]
+            stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+            if loops[-1] and stamp < loops[-1][-1][0] - 2.0:
+                loops.append([])
+            loops[-1].append((stamp, m.level))
+    assert player.poll() is None, processes.logs()
+    assert len(loops) >= 4, ([len(lp) for lp in loops], processes.logs())
+    for lp in loops[1:-1]:
+        valid = [t for t, level in lp if level != StabilityMargin.LEVEL_STALE]
+        assert len(valid) > 50, ([len(x) for x in loops], processes.logs())
+
+
 def expected_start(bag) -> int:
     from tipover_predictor.bags.reader import BagReader
 

@@ -134,6 +134,29 @@ def test_pitch_from_an_imu_rolled_and_yawed(cv, roll, yaw):
     assert cv.pitch_from_imu(msg)[1] == pytest.approx(0.2, abs=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("quaternion", "covariance0", "match"),
+    [((0.0, 0.0, 0.0, 1.0), -1.0, "orientation_covariance"),  # REP-145: no orientation
+     ((0.0, 0.0, 0.0, 0.0), 0.0, "a unit quaternion"),
+     ((0.0, 0.2, 0.0, 2.0), 0.0, "a unit quaternion")],
+)  # fmt: skip
+def test_an_imu_without_a_usable_orientation_is_rejected(cv, quaternion, covariance0, match):
+    """Read as pitch 0 or scaled before: a WARNING for a whole bag from a doubled quaternion."""
+    from sensor_msgs.msg import Imu
+
+    from tipover_core.errors import StateError
+
+    msg = Imu()
+    o = msg.orientation
+    o.x, o.y, o.z, o.w = quaternion
+    msg.orientation_covariance[0] = covariance0
+    with pytest.raises(StateError, match=match):
+        cv.pitch_from_imu(msg)
+    o.x, o.y, o.z, o.w = (0.0, 0.1 / math.sqrt(1.01), 0.0, 1.0 / math.sqrt(1.01))
+    msg.orientation_covariance[0] = 0.0
+    assert cv.pitch_from_imu(msg)[1] == pytest.approx(-2.0 * math.atan(0.1))
+
+
 def test_base_state_pitch_sign_and_heave_rate(cv, model, moving):
     """The heave rate from the kinematics matches the heave's change between two snapshots."""
     before = moving.snapshot()

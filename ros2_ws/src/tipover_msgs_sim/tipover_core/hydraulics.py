@@ -639,6 +639,34 @@ def function_speeds(hp: np.ndarray, q4: float, q5: float) -> np.ndarray:
     return out
 
 
+def stroke_limits(hp: np.ndarray, j: int, joint_range: tuple[float, float],
+                  slack: float) -> tuple[float, float]:  # fmt: skip
+    """The joint angles [rad] at which function ``j``'s piston is ``slack`` [m] beyond a stop.
+
+    Outside them a measured joint angle is impossible: the end-of-stroke cushion would have
+    to give way by ``slack``. Sought within 0.5 rad beyond each end of ``joint_range`` (the
+    angles the stroke covers); where the piston does not get that far, the 0.5 rad bound.
+
+    Args:
+        hp: packed parameters.
+        j: function index (0 boom, 1 stick).
+        joint_range: (min, max) joint angle the stroke covers [rad].
+        slack: piston travel beyond either end stop [m].
+    """
+    o = _F0 + j * _NF
+    stroke = hp[o + _STROKE]
+
+    def beyond(q: float) -> float:  # > 0 past a stop by more than slack
+        s = _geometry(hp, o, q)[0] - hp[o + _LRET]
+        return max(-s, s - stroke) - slack
+
+    lo, hi = joint_range
+    out = []
+    for end, far in ((lo, lo - 0.5), (hi, hi + 0.5)):
+        out.append(brentq(beyond, end, far, xtol=1e-9) if beyond(far) > 0.0 else far)
+    return out[0], out[1]
+
+
 def _steady_force(sd: float, hp: np.ndarray, o: int, y: float) -> float:
     """Net extension force [N] at piston speed ``sd`` with both chambers in flow balance."""
     pa = brentq(_chamber_mismatch, -1e9, 1e10, args=(hp, o, y, 0, hp[o + _AA] * sd), xtol=1e-3)

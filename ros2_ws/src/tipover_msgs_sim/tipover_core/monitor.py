@@ -26,14 +26,20 @@ Unless a payload is given, it is estimated online from the joint efforts and the
 motion (:mod:`tipover_core.payload`) and the prediction uses the estimate.
 
 Times are seconds from message stamps (or the caller's clock), never the wall clock, so a
-replayed bag gives the same outputs. Cycles are driven by the joint states: :meth:`cycle_due`
-says when a joint state's stamp has crossed the next point of the ``1/rate`` grid, and the
-cycle then runs at that stamp (``step(stamp)``); the base pitch used is the latest whose stamp
-is not after it. A live node and an offline evaluation that see the same messages therefore
-compute the same cycles. Only STALE is reported from a clock (``step(now)`` on a timer) when
-joint states stop. A valve command older than ``deadman_s`` counts as
-neutral (the machine's own deadman does the same); without any valve input the spool
-openings are inferred from the joint speeds.
+replayed bag gives the same outputs. The caller may say when an input arrived (``received``,
+its own clock); without it the clock is the newest input accepted (:attr:`Monitor.clock`).
+An input stamped more than ``MAX_LEAD`` ahead of that clock is rejected, and a joint state
+stamped ``CLOCK_RESTART`` or more before the previous one means that the clock started again
+(a looped replay, a reset simulation): the monitor then starts over. A rejected input gives
+STALE for ``stale_s`` of that clock, whatever its stamp.
+
+Cycles are driven by the joint states: :meth:`cycle_due` says when a joint state's stamp has
+crossed the next point of the ``1/rate`` grid, and the cycle then runs at that stamp
+(``step(stamp)``); the base pitch used is the latest whose stamp is not after it. A live node
+and an offline evaluation that see the same messages therefore compute the same cycles. Only
+STALE is reported from a clock (``step(now)`` on a timer) when joint states stop. A valve
+command older than ``deadman_s`` counts as neutral (the machine's own deadman does the same);
+without any valve input the spool openings are inferred from the joint speeds.
 
 What a live node's cycle sees still depends on which base-pitch samples and valve commands had
 arrived when its joint state came, and on the first joint state it took (the payload estimate
@@ -58,7 +64,7 @@ from tipover_core.alerts import AlertLevel, AlertStateMachine, AlertThresholds, 
 from tipover_core.errors import ModelError, StateError
 from tipover_core.estimate import estimate_base, estimate_hydraulics, gravity_torques
 from tipover_core.frames import JOINT_NAMES
-from tipover_core.hydraulics import function_speeds
+from tipover_core.hydraulics import function_speeds, stroke_limits
 from tipover_core.model import LogLoaderModel
 from tipover_core.params import MP
 from tipover_core.payload import PayloadEstimator
@@ -89,6 +95,22 @@ PITCH_GUARD = 1e-3
 
 VALVE_DELAY = 0.01
 """Age [s] from which a valve command counts (see ``Monitor._hold_commands``)."""
+
+MAX_LEAD = 1.0
+"""Largest lead [s] of an input's stamp over the clock it arrives by; a stamp further ahead
+comes from a wrong clock, and taking it would hold back every input after it."""
+
+CLOCK_RESTART = 2.0
+"""A joint state stamped this long [s] or more before the previous one restarts the monitor."""
+
+RATE_LIMIT = 2.0 * math.pi
+"""Largest plausible joint or base pitch rate [rad/s]: a turn a second, several times what
+any scenario reaches (the stick 1.9 rad/s, a falling base 0.95 rad/s). Beyond it a sample is
+a sensor fault, and one such sample would wreck the payload estimate."""
+
+STROKE_SLACK = 0.05
+"""A joint angle that puts its piston this far [m] beyond an end stop is impossible: the
+cushion gives 0.6 mm under the cylinder's stall force."""
 
 _BAND = (("heavy", BRANCH_HOLD), ("heavy", BRANCH_STOP), ("soft", BRANCH_HOLD),
          ("light", BRANCH_HOLD))  # fmt: skip
@@ -146,7 +168,11 @@ class MonitorConfig:
         kw: dict[str, Any] = {}
         for key, name in keys.items():
             if key in d and d[key] is not None:
-                kw[name] = float(d[key])
+                try:
+                    kw[name] = float(d[key])
+                except (TypeError, ValueError):
+                    raise ModelError(f"monitor config: {key} must be a number, "
+                                     f"got {d[key]!r}") from None  # fmt: skip
         if "payload" in kw and not (math.isfinite(kw["payload"]) and kw["payload"] >= 0.0):
             kw.pop("payload")  # negative or NaN: "not given"
         if "thresholds" in d:
@@ -253,10 +279,20 @@ class Monitor:
         self.predictor = Predictor(
             model.hp, self.config.horizon, self.config.max_step, self.config.rtol
         )
-        self.alerts = AlertStateMachine(self.config.thresholds)
-        self.payload = PayloadEstimator(model, prior_mass=self.config.payload)
         self._full_speed = function_speeds(model.hp, 0.3, -1.3)
         self._back = model.hydraulics.holding_back_pressure
+        self._joint_limits = tuple(
+            stroke_limits(model.hp, j, c.joint_range, STROKE_SLACK)
+            for j, c in enumerate((model.hydraulics.boom, model.hydraulics.stick))
+        )
+        self.restarts = 0
+        """How often a clock that started again made the monitor start over."""
+        self._start()
+
+    def _start(self) -> None:
+        """Forget every input and estimate: the state of a new monitor."""
+        self.alerts = AlertStateMachine(self.config.thresholds)
+        self.payload = PayloadEstimator(self.model, prior_mass=self.config.payload)
         self._joint: tuple[float, np.ndarray, np.ndarray, tuple[float, float] | None] | None = None
         self._pitch: tuple[float, float, float] | None = None  # latest (stamp, q3, q̇3)
         self._pitch_history: deque[tuple[float, float, float]] = deque(maxlen=16)
@@ -268,6 +304,7 @@ class Monitor:
         )
         self._newest = [-math.inf, -math.inf, -math.inf]  # see InputStamps
         self._first_joint = -math.inf
+        self._clock = -math.inf  # newest stamp of an accepted input [s]
         self._fault: tuple[float, str] | None = None
         self._next_cycle = -math.inf
         self._band: dict[tuple[str, int], BranchResult] = {}
@@ -289,10 +326,41 @@ class Monitor:
             twin.step(t)
 
     # ------------------------------------------------------------------ inputs
-    def _reject(self, stamp: float, what: str, expected: str, actual: object) -> None:
+    @property
+    def clock(self) -> float:
+        """Newest stamp of an input accepted so far [s] (``-inf`` before the first).
+
+        The clock inputs arrive by when their caller does not say (``received``).
+        """
+        return self._clock
+
+    def reject_input(self, err: StateError, received: float | None = None) -> None:
+        """Record an input that failed before it got here (e.g. its message's conversion).
+
+        The monitor then reports STALE with ``err`` for ``stale_s`` from ``received`` [s]
+        (default: :attr:`clock`), as for the inputs it rejects itself.
+        """
+        at = received if received is not None else self._clock
+        self._fault = (at if math.isfinite(at) else -math.inf, str(err))
+
+    def _reject(self, received: float | None, what: str, expected: str, actual: object) -> None:
         err = StateError(what, expected, actual)
-        self._fault = (stamp if math.isfinite(stamp) else -math.inf, str(err))
+        self.reject_input(err, received)
         raise err
+
+    def _check_stamp(self, stamp: float, received: float | None, what: str) -> None:
+        """Reject a non-finite stamp, or one more than ``MAX_LEAD`` ahead of the clock.
+
+        Before any input is accepted (clock ``-inf``) and without ``received`` no stamp is
+        ahead: the first input sets the clock.
+        """
+        if not math.isfinite(stamp):
+            self._reject(received, f"{what} stamp", "a finite time", stamp)
+        now = received if received is not None else self._clock
+        if math.isfinite(now) and stamp > now + MAX_LEAD:
+            self._reject(received, f"{what} stamp",
+                         f"at most {MAX_LEAD:.1f} s ahead of the clock ({now:.6f} s)",
+                         stamp)  # fmt: skip
 
     def on_joint_state(
         self,
@@ -301,24 +369,40 @@ class Monitor:
         position: Sequence[float],
         velocity: Sequence[float],
         effort: Sequence[float] = (),
+        received: float | None = None,
     ) -> None:
         """Take a joint state (boom and stick among ``names``; rad, rad/s, N·m).
 
+        ``received`` is the caller's clock at its arrival [s], if it has one.
+
         Raises:
-            StateError: a joint is missing, values are non-finite, arrays are inconsistent,
-                or the stamp is not later than the previous one. The monitor then reports
-                STALE with that reason until valid input returns.
+            StateError: a joint is missing or named twice, values are non-finite or impossible
+                (a piston beyond its end stop, a rate beyond ``RATE_LIMIT``), arrays are
+                inconsistent, the stamp is not later than the previous one or far ahead of
+                the clock. The monitor then reports STALE with that reason until valid input
+                returns. A stamp ``CLOCK_RESTART`` before the previous one restarts the
+                monitor first (and raises, this one joint state being lost).
         """
-        if not math.isfinite(stamp):
-            self._reject(stamp, "joint state stamp", "a finite time", stamp)
+        if (self._joint is not None and math.isfinite(stamp)
+                and stamp <= self._joint[0] - CLOCK_RESTART):  # fmt: skip
+            previous = self._joint[0]
+            self.restarts += 1
+            self._start()
+            raise StateError("joint state stamp",
+                             f"later than the previous {previous:.6f} s (the clock started "
+                             "again: the monitor starts over)", stamp)  # fmt: skip
+        self._check_stamp(stamp, received, "joint state")
         idx = []
         for name in self.config.joint_names:
             if name not in names:
-                self._reject(stamp, "joint state", f"joint {name!r}", list(names))
+                self._reject(received, "joint state", f"joint {name!r}", list(names))
+            if list(names).count(name) > 1:
+                self._reject(received, "joint state", f"joint {name!r} once", list(names))
             idx.append(list(names).index(name))
         n = len(names)
         if len(position) != n or len(velocity) not in (0, n) or len(effort) not in (0, n):
-            self._reject(stamp, "joint state arrays", f"{n} positions (velocity, effort: {n} or 0)",
+            self._reject(received, "joint state arrays",
+                         f"{n} positions (velocity, effort: {n} or 0)",
                          (len(position), len(velocity), len(effort)))  # fmt: skip
         q = np.array([position[i] for i in idx], dtype=float)
         if len(velocity):
@@ -329,50 +413,76 @@ class Monitor:
             qd = np.zeros(2)
         eff = (float(effort[idx[0]]), float(effort[idx[1]])) if len(effort) else None
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._reject(stamp, "joint state", "finite positions and velocities",
+            self._reject(received, "joint state", "finite positions and velocities",
                          (q.tolist(), qd.tolist()))  # fmt: skip
         if eff is not None and not all(math.isfinite(e) for e in eff):
-            self._reject(stamp, "joint state", "finite efforts", eff)
+            self._reject(received, "joint state", "finite efforts", eff)
+        for j, name in enumerate(self.config.joint_names):
+            lo, hi = self._joint_limits[j]
+            if not lo <= q[j] <= hi:
+                within = f"its piston within {STROKE_SLACK * 1e3:.0f} mm of the end stops"
+                self._reject(received, f"joint {name!r}",
+                             f"an angle in [{lo:.3f}, {hi:.3f}] rad ({within})",
+                             float(q[j]))  # fmt: skip
+            if abs(qd[j]) > RATE_LIMIT:
+                self._reject(received, f"joint {name!r}",
+                             f"a rate within ±{RATE_LIMIT:.2f} rad/s", float(qd[j]))  # fmt: skip
         if self._joint is not None and stamp <= self._joint[0]:
-            self._reject(stamp, "joint state stamp",
+            self._reject(received, "joint state stamp",
                          f"later than the previous {self._joint[0]:.6f} s", stamp)  # fmt: skip
         if self._joint is None:
             self._first_joint = stamp
         self._joint = (stamp, q, qd, eff)
+        self._clock = max(self._clock, stamp)
         if eff is not None:
             self._efforts.append(self._joint)  # type: ignore[arg-type]
 
-    def on_pitch(self, stamp: float, pitch: float, pitch_rate: float) -> None:
-        """Take the base pitch q3 [rad, nose up] and its rate [rad/s].
+    def on_pitch(self, stamp: float, pitch: float, pitch_rate: float,
+                 received: float | None = None) -> None:  # fmt: skip
+        """Take the base pitch q3 [rad, nose up] and its rate [rad/s] (``received``: see above).
 
         Raises:
-            StateError: non-finite, beyond ±90°, or out of order.
+            StateError: non-finite, beyond ±90° or ``RATE_LIMIT``, out of order, or stamped far
+                ahead of the clock.
         """
         if math.isfinite(stamp):
             self._newest[0] = max(self._newest[0], stamp)
-        if not (math.isfinite(stamp) and math.isfinite(pitch) and math.isfinite(pitch_rate)):
-            self._reject(stamp, "base pitch", "finite stamp, pitch and rate",
-                         (stamp, pitch, pitch_rate))  # fmt: skip
+        self._check_stamp(stamp, received, "base pitch")
+        if not (math.isfinite(pitch) and math.isfinite(pitch_rate)):
+            self._reject(received, "base pitch", "finite pitch and rate", (pitch, pitch_rate))
         if abs(pitch) > 0.5 * math.pi:
-            self._reject(stamp, "base pitch", "|pitch| <= pi/2", pitch)
+            self._reject(received, "base pitch", "|pitch| <= pi/2", pitch)
+        if abs(pitch_rate) > RATE_LIMIT:
+            self._reject(received, "base pitch rate", f"within ±{RATE_LIMIT:.2f} rad/s",
+                         pitch_rate)  # fmt: skip
         if self._pitch is not None and stamp < self._pitch[0]:
-            self._reject(stamp, "base pitch stamp", f"not before {self._pitch[0]:.6f} s", stamp)
+            self._reject(received, "base pitch stamp", f"not before {self._pitch[0]:.6f} s",
+                         stamp)  # fmt: skip
         self._pitch = (stamp, pitch, pitch_rate)
         self._pitch_history.append(self._pitch)
+        self._clock = max(self._clock, stamp)
 
-    def on_valves(self, stamp: float, function: int, spool: float) -> None:
+    def on_valves(self, stamp: float, function: int, spool: float,
+                  received: float | None = None) -> None:  # fmt: skip
         """Take a valve command (``function`` 0 boom, 1 stick; spool in [-1, 1]).
 
         Raises:
-            StateError: unknown function, non-finite or out-of-range command.
+            StateError: unknown function, non-finite or out-of-range command, or a stamp
+                before the function's previous command or far ahead of the clock.
         """
         if function in (0, 1) and math.isfinite(stamp):
             self._newest[1 + function] = max(self._newest[1 + function], stamp)
         if function not in (0, 1):
-            self._reject(stamp, "valve function", "0 (boom) or 1 (stick)", function)
-        if not (math.isfinite(stamp) and math.isfinite(spool) and abs(spool) <= 1.0):
-            self._reject(stamp, "valve command", "a finite spool in [-1, 1]", spool)
-        self._valves[function].append((stamp, float(spool)))
+            self._reject(received, "valve function", "0 (boom) or 1 (stick)", function)
+        self._check_stamp(stamp, received, "valve command")
+        if not (math.isfinite(spool) and abs(spool) <= 1.0):
+            self._reject(received, "valve command", "a finite spool in [-1, 1]", spool)
+        history = self._valves[function]
+        if history and stamp < history[-1][0]:
+            self._reject(received, "valve command stamp", f"not before {history[-1][0]:.6f} s",
+                         stamp)  # fmt: skip
+        history.append((stamp, float(spool)))
+        self._clock = max(self._clock, stamp)
 
     # ------------------------------------------------------------------ cycle
     def cycle_due(self, stamp: float) -> bool:
@@ -407,6 +517,8 @@ class Monitor:
         age = now - self._joint[0]
         if age > c.stale:
             return f"joint state is {age:.3f} s old (limit {c.stale:.3f} s)"
+        if age < -c.stale:
+            return f"the clock is {-age:.3f} s behind the last joint state"
         age = now - self._pitch[0]
         if age > c.stale:
             return f"base pitch is {age:.3f} s old (limit {c.stale:.3f} s)"

@@ -21,6 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
+from tipover_core.errors import StateError
 from tipover_core.frames import FUNCTION_NAMES, JOINT_NAMES, PHASE_REAR
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import MonitorOutput
@@ -169,8 +170,18 @@ def pitch_from_imu(msg: Imu) -> tuple[float, float, float]:
 
     The REP-103 pitch is taken from the orientation quaternion (asin of the rotated x axis'
     vertical component), so it is right for any roll and yaw.
+
+    Raises:
+        StateError: the IMU gives no orientation (``orientation_covariance[0] == -1``,
+            REP-145) or one that is not a unit quaternion (within 1 %).
     """
     o = msg.orientation
+    if msg.orientation_covariance[0] == -1.0:
+        raise StateError("IMU orientation", "one (orientation_covariance[0] is -1: none, REP-145)",
+                         list(msg.orientation_covariance[:1]))  # fmt: skip
+    norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
+    if not abs(norm - 1.0) <= 0.01:  # also NaN
+        raise StateError("IMU orientation", "a unit quaternion", round(norm, 6))
     sin_pitch = max(-1.0, min(1.0, 2.0 * (o.w * o.y - o.z * o.x)))
     return stamp_to_s(msg.header.stamp), -math.asin(sin_pitch), -msg.angular_velocity.y
 

@@ -8,7 +8,9 @@ the values given on the command line or in a params file and names the rule a ba
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
 import rclpy
@@ -66,21 +68,46 @@ def require(rules: Mapping[str, Rule]) -> Callable[[list[Parameter]], SetParamet
     return check
 
 
+def _print_help(factory: Callable[[], Node], params: tuple[str, str] | None) -> None:
+    """The node module's docstring and, if it has one, its parameter file with the defaults."""
+    print((sys.modules[factory.__module__].__doc__ or "").strip())
+    print("\nParameters: --ros-args -p NAME:=VALUE ... or --ros-args --params-file FILE.")
+    if params is None:
+        return
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        path = Path(get_package_share_directory(params[0])) / "config" / params[1]
+        text = path.read_text()
+    except (PackageNotFoundError, OSError):
+        return
+    print(f"Their defaults ({path}):\n\n{text}", end="")
+
+
 def run_node(
     factory: Callable[[], Node],
     args: list[str] | None,
     spin: Callable[[Node], None] = rclpy.spin,
+    params: tuple[str, str] | None = None,
 ) -> int:
     """Initialise rclpy, build the node, spin it, and tear everything down: a node's ``main``.
 
     Ctrl-C and external shutdown are a clean exit (0), also when they interrupt the start-up;
-    bad parameters are logged as fatal and give 1.
+    bad parameters are logged as fatal and give 1. ``-h`` or ``--help`` before any
+    ``--ros-args`` prints the node's description and parameters instead (0).
 
     Args:
         factory: builds the node (its class).
-        args: command line for rclpy (``None``: ``sys.argv``).
+        args: command line for rclpy (``None``: ``sys.argv``), program name first.
         spin: how to spin the node (default: until shutdown).
+        params: ``(package, file)`` of the node's parameter file in the package's
+            ``config/``, for the help.
     """
+    argv = sys.argv if args is None else args
+    own = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in own or "--help" in own:
+        _print_help(factory, params)
+        return 0
     rclpy.init(args=args)
     node = None
     try:

@@ -148,7 +148,7 @@ class SimulatorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the simulator until Ctrl-C or shutdown; 1 on bad parameters."""
-    return run_node(SimulatorNode, args)
+    return run_node(SimulatorNode, args, params=("tipover_msgs_sim", "simulator.yaml"))
 
 
 if __name__ == "__main__":

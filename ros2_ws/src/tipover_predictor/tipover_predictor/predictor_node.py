@@ -3,11 +3,13 @@
 Subscribes ``/joint_states``, the base pitch from ``/base/imu`` or ``/base/state``
 (``pitch_source``: ``imu`` | ``base_state``) and ``/valves/boom``, ``/valves/stick``. Each
 joint state whose stamp crosses the next point of a ``1/rate_hz`` grid runs one cycle of
-``tipover_core.monitor.Monitor`` at that stamp (so an offline replay of a bag computes the
-same cycles), and a timer on the node clock (simulated with ``use_sim_time``) runs STALE
-cycles while joint states stop. It publishes ``/tipover/margin`` (StabilityMargin, stamped with
-the joint state it answers), ``/tipover/alert`` (TipoverAlert, latched: on every level change
-and every ``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
+``tipover_core.monitor.Monitor`` at that stamp (so an offline replay of a bag computes the same
+cycles), and a timer on the node clock (simulated with ``use_sim_time``) runs STALE cycles
+while joint states stop, or while the clock is behind them (it went back). The node clock is
+also the monitor's arrival clock: an input stamped far ahead of it is rejected. It publishes
+``/tipover/margin`` (StabilityMargin, stamped with the joint state it answers),
+``/tipover/alert`` (TipoverAlert, latched: on every level change and every
+``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
 ``tipover_core.alerts``. It takes inputs once ``/tipover/margin`` has ``min_subscribers``
 subscribers (default 0: at once; see :mod:`tipover_sim.subscriber_gate`), so that a recorder
 holds its answers from the first.
@@ -104,10 +106,15 @@ class PredictorNode(Node):
     def _reject(self, err: StateError) -> None:
         self.get_logger().warning(f"bad input: {err}", throttle_duration_sec=1.0)
 
+    def _received(self) -> float | None:
+        """The node clock for the monitor's arrival checks; ``None`` before ``/clock`` runs."""
+        now = self._now()
+        return now if now > 0.0 else None
+
     def _on_joint_state(self, msg: JointState) -> None:
         fields = convert.joint_state_fields(msg)
         try:
-            self.monitor.on_joint_state(*fields)
+            self.monitor.on_joint_state(*fields, received=self._received())
         except StateError as err:
             self._reject(err)
             return
@@ -117,8 +124,15 @@ class PredictorNode(Node):
             self._cycle(fields[0])
 
     def _on_pitch(self, msg: Imu | BaseState) -> None:
+        received = self._received()
         try:
-            self.monitor.on_pitch(*self._pitch_fields(msg))
+            fields = self._pitch_fields(msg)
+        except StateError as err:  # an IMU without a usable orientation
+            self.monitor.reject_input(err, received)
+            self._reject(err)
+            return
+        try:
+            self.monitor.on_pitch(*fields, received=received)
         except StateError as err:
             self._reject(err)
 
@@ -136,7 +150,11 @@ class PredictorNode(Node):
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
         try:
-            self.monitor.on_valves(convert.stamp_to_s(msg.header.stamp), function, msg.spool)
+            received = self._received()
+            stamp = convert.stamp_to_s(msg.header.stamp)
+            if stamp == 0.0 and received is not None:
+                stamp = received  # an unset stamp: the command counts from its arrival
+            self.monitor.on_valves(stamp, function, msg.spool, received=received)
         except StateError as err:
             self._reject(err)
 
@@ -144,9 +162,9 @@ class PredictorNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cycle(self) -> None:
-        """Timer: report STALE while no (valid) joint state comes."""
+        """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
         now = self._now()
-        if now - self.monitor.last_joint_stamp > self.monitor.config.stale:
+        if abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale:
             self._cycle(now)
 
     def _cycle(self, now: float) -> None:
@@ -166,7 +184,7 @@ class PredictorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the predictor until Ctrl-C or shutdown; 1 on bad parameters."""
-    return run_node(PredictorNode, args)
+    return run_node(PredictorNode, args, params=("tipover_predictor", "predictor.yaml"))
 
 
 if __name__ == "__main__":

@@ -6,12 +6,14 @@ their recorded (log-time) order instead of subscriptions: each joint state goes 
 ``step(stamp)``; base pitch (``/base/imu`` or ``/base/state``) and valve commands go to
 ``on_pitch`` and ``on_valves``; and, like the node's timer, a STALE cycle is run every cycle
 period while the joint states have stopped for longer than ``stale_s`` (the clock being the
-latest input stamp). Alerts are emitted on level changes and every ``alert_heartbeat_s``.
-The same bag and settings always give the same outputs (``cycle_time``, the wall-clock
-compute time, is written as 0). Cycles are planned in order and their rollouts run in batches
-spread over the cores (``batch``), which changes no bit of them: a cycle's rollouts depend only
-on its plan. A batch's rollouts run in a background thread (the compiled kernels release the
-GIL) while the next batch is read and planned, and are finished in order when it is full.
+newest input stamp the monitor accepted, :attr:`~tipover_core.monitor.Monitor.clock`, which is
+also its arrival clock: no bag time stands for the node's). Alerts are emitted on level changes
+and every ``alert_heartbeat_s``. The same bag and settings always give the same outputs
+(``cycle_time``, the wall-clock compute time, is written as 0). Cycles are planned in order and
+their rollouts run in batches spread over the cores (``batch``), which changes no bit of them:
+a cycle's rollouts depend only on its plan. A batch's rollouts run in a background thread (the
+compiled kernels release the GIL) while the next batch is read and planned, and are finished in
+order when it is full.
 
 Which inputs a cycle sees: with ``inputs="stamps"`` (the default), every pitch sample and valve
 command logged before the joint state that starts the cycle. A live node may have had fewer
@@ -84,9 +86,14 @@ _MONITOR_KEYS = (
     "payload_kg",
     "rollout_max_step_s",
     "rollout_rtol",
+    "band_every",
+    "payload_band",
+    "suspension_band",
     "thresholds",
     "joint_names",
 )
+_NODE_KEYS = ("machine_yaml", "pitch_source", "alert_heartbeat_s", "min_subscribers", "wait_s")
+"""The predictor node's other parameters (the last two only gate its inputs: none offline)."""
 _MARGIN_FIELDS = [
     f
     for f in project_typestore().fielddefs["tipover_msgs_sim/msg/StabilityMargin"][1]
@@ -117,17 +124,35 @@ class Settings:
         Raises:
             ModelError: unreadable file or invalid values.
         """
+        shape = "expected 'tipover_predictor: ros__parameters: {...}' as in config/predictor.yaml"
         try:
-            data = yaml_io.safe_load(Path(path).read_text()) or {}
-            params = data.get("tipover_predictor", next(iter(data.values()), {}))["ros__parameters"]
-        except (OSError, yaml.YAMLError, AttributeError, KeyError, TypeError, StopIteration) as err:
-            raise ModelError(f"{path}: not a predictor parameter file ({err!r})") from None
-        monitor = MonitorConfig.from_dict({k: params[k] for k in _MONITOR_KEYS if k in params})
+            data = yaml_io.safe_load(Path(path).read_text())
+        except OSError as err:
+            raise ModelError(f"{path}: cannot read it ({err.strerror})") from None
+        except yaml.YAMLError as err:
+            where = getattr(err, "problem_mark", None)
+            line = f" at line {where.line + 1}" if where is not None else ""
+            problem = getattr(err, "problem", None) or type(err).__name__
+            raise ModelError(f"{path}: not YAML ({problem}{line})") from None
+        node = data.get("tipover_predictor", next(iter(data.values()), None)) if (
+            isinstance(data, dict) and data) else None  # fmt: skip
+        params = node.get("ros__parameters") if isinstance(node, dict) else None
+        if not isinstance(params, dict):
+            raise ModelError(f"{path}: not a predictor parameter file ({shape})")
+        unknown = sorted(set(params) - set(_MONITOR_KEYS) - set(_NODE_KEYS))
+        if unknown:
+            raise ModelError(f"{path}: unknown parameters {unknown} (known: "
+                             f"{', '.join(sorted(_MONITOR_KEYS + _NODE_KEYS))})")  # fmt: skip
+        try:
+            monitor = MonitorConfig.from_dict({k: params[k] for k in _MONITOR_KEYS if k in params})
+            heartbeat = float(params.get("alert_heartbeat_s", 1.0))
+        except (ValueError, TypeError) as err:  # ModelError is a ValueError too
+            raise ModelError(f"{path}: {err}") from None
         return cls(
             monitor,
             str(params.get("machine_yaml", "")),
             pitch_source or str(params.get("pitch_source", "auto")),
-            float(params.get("alert_heartbeat_s", 1.0)),
+            heartbeat,
         )
 
     def as_custom_data(self) -> dict[str, str]:
@@ -251,7 +276,6 @@ class OfflinePredictor:
         self.skipped: Counter[str] = Counter()  # topic -> messages rejected
         self.first_reason: dict[str, str] = {}
         self._period = 1.0 / settings.monitor.rate
-        self._clock = -math.inf  # latest input stamp [s]
         self._next_tick = -math.inf
         self._last_alert = -math.inf
         self._batch = max(1, batch)
@@ -367,11 +391,16 @@ class OfflinePredictor:
         m = self.monitor
         try:
             if topic == self.pitch_topic:
-                stamp, q3, q3_rate = self._pitch_of(msg)
-                self._clock = max(self._clock, stamp)
+                try:
+                    stamp, q3, q3_rate = self._pitch_of(msg)
+                except StateError as err:  # an IMU without a usable orientation
+                    m.reject_input(err)
+                    raise
                 m.on_pitch(stamp, q3, q3_rate)
             else:
                 stamp = convert.stamp_to_s(msg.header.stamp)
+                if stamp == 0.0 and math.isfinite(m.clock):
+                    stamp = m.clock  # an unset stamp: as the node, from its arrival
                 m.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
         except StateError as err:
             self._reject(topic, err)
@@ -389,7 +418,6 @@ class OfflinePredictor:
             return []
         try:
             fields = convert.joint_state_fields(msg)
-            self._clock = max(self._clock, fields[0])
             m.on_joint_state(*fields)
         except StateError as err:
             self._reject(topic, err)
@@ -429,7 +457,7 @@ class OfflinePredictor:
 
     def _timer(self, log_ns: int) -> list[Cycle]:
         """The node's timer: STALE cycles while the joint states have stopped."""
-        now = self._clock
+        now = self.monitor.clock
         m = self.monitor
         if now - m.last_joint_stamp > self.settings.monitor.stale and now >= self._next_tick:
             self._next_tick = now + self._period
