@@ -126,6 +126,43 @@ def test_empty_bag_and_empty_file(tmp_path):
     _assert_one_line_error(_cli("info", str(tmp_path / "missing")), "missing: does not exist")
 
 
+@pytest.mark.parametrize(
+    ("content", "cause"),
+    [(b"ok: 1\n\xff\xfe\n", "not UTF-8 text at byte 6"),
+     (b"a: [1, 2\n", "not YAML: did not find expected ',' or ']' at line 2"),
+     (b"- 1\n", "no rosbag2_bagfile_information")],
+)  # fmt: skip
+def test_garbled_metadata_gives_one_line(short_bag, tmp_path, content, cause):
+    import shutil
+
+    bag = tmp_path / "bag"
+    shutil.copytree(short_bag, bag)
+    (bag / "metadata.yaml").write_bytes(content)
+    for command in ("info", "evaluate"):
+        _assert_one_line_error(_cli(command, str(bag)), "metadata.yaml: is not a rosbag2", cause)
+
+
+def test_a_file_that_is_no_mcap_is_not_sent_to_recover(tmp_path):
+    """``info`` used to call any unreadable file truncated and suggest ``recover``."""
+    text = tmp_path / "notes.mcap"
+    text.write_text("an operator's notes\n")
+    proc = _cli("info", str(text))
+    _assert_one_line_error(proc, "notes.mcap: is not an MCAP file (no MCAP magic")
+    assert "recover" not in proc.stderr
+
+
+def test_evaluating_one_file_of_a_bag_writes_beside_the_bag(short_bag, tmp_path):
+    import shutil
+
+    bag = tmp_path / "bag"
+    shutil.copytree(short_bag, bag)
+    (mcap,) = bag.glob("*.mcap")
+    proc = _cli("evaluate", str(mcap))
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "bag_evaluated").is_dir() and (tmp_path / "bag_evaluated.csv").is_file()
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", mcap.name]
+
+
 def test_unknown_message_types(short_bag, tmp_path, caplog):
     """Topics whose types cannot be decoded are reported; the rest of the bag is used."""
     from mcap.writer import Writer

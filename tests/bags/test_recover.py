@@ -172,3 +172,52 @@ def test_not_an_mcap_file(tmp_path):
     (tmp_path / "bag/bag_0.mcap").write_bytes(b"this is no bag")
     with pytest.raises(BagError, match=r"bag_0\.mcap: is not an MCAP file"):
         recover(tmp_path / "bag")
+
+
+def test_a_second_recovery_keeps_the_first_backup(tmp_path):
+    """Each recovery's damaged original is kept, the second as ``.damaged.1``."""
+    from tipover_predictor.bags.recover import recover
+
+    mcap, _ = _bag(tmp_path / "bag")
+    original = mcap.read_bytes()
+    mcap.write_bytes(original[: len(original) // 2])
+    (first,) = recover(tmp_path / "bag")
+    assert first.backup == mcap.with_suffix(".mcap.damaged")
+    recovered = mcap.read_bytes()
+    mcap.write_bytes(recovered[: len(recovered) // 2])
+    (second,) = recover(tmp_path / "bag")
+    assert second.backup == mcap.with_suffix(".mcap.damaged.1")
+    assert first.backup.read_bytes() == original[: len(original) // 2]
+    assert second.backup.read_bytes() == recovered[: len(recovered) // 2]
+
+
+def test_recovery_keeps_the_custom_data_and_rebuilds_a_garbled_metadata_file(tmp_path):
+    import yaml
+
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_predictor.bags.recover import recover
+
+    _, sent = _bag(tmp_path / "bag")
+    meta = tmp_path / "bag/metadata.yaml"
+    info = yaml.safe_load(meta.read_text())
+    info["rosbag2_bagfile_information"]["custom_data"] = {"site": "yard 3"}
+    meta.write_text(yaml.safe_dump(info))
+    recover(tmp_path / "bag")  # intact: metadata rewritten, custom data kept
+    custom = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]["custom_data"]
+    assert custom == {"site": "yard 3"}
+    meta.write_bytes(b"ok: 1\n\xff\xfe\n")
+    (report,) = recover(tmp_path / "bag")
+    assert not report.rebuilt
+    with BagReader(tmp_path / "bag") as r:
+        assert r.message_count == len(sent)
+
+
+def test_recover_names_a_path_that_is_no_bag(tmp_path):
+    from tipover_predictor.bags.errors import BagError
+    from tipover_predictor.bags.recover import recover
+
+    _bag(tmp_path / "bag")
+    note = tmp_path / "bag" / "notes.txt"
+    note.write_text("not a bag")
+    with pytest.raises(BagError, match=r"notes\.txt: is neither a bag directory nor an \.mcap"):
+        recover(note)

@@ -153,7 +153,8 @@ def _invalid_reason(s: PredictionSummary) -> str:
 def _classify(s: PredictionSummary, th: AlertThresholds, deadband: float) -> tuple[AlertLevel, str]:
     """Level whose condition holds, margin thresholds raised by ``deadband``, and why."""
     margin = s.min_margin_fraction
-    pct = f"{100.0 * margin:.0f} %"
+    # rounded down, so that a margin just under a threshold never reads as equal to it
+    pct = f"{math.floor(100.0 * margin):.0f} %" if math.isfinite(margin) else f"{margin} %"
     danger = []
     if s.time_to_no_return <= s.horizon:
         danger.append(f"point of no return predicted in {s.time_to_no_return:.2f} s")

@@ -30,10 +30,18 @@ _NODES = {
 }
 
 
+def _count(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(text)
+
+
 def _parser() -> argparse.ArgumentParser:
     from tipover_predictor import launcher
 
-    parser = argparse.ArgumentParser(prog="tipover", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="tipover", description=__doc__.split("\n\n")[0].replace("``", "")
+    )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     launcher.add_arguments(commands.add_parser("run", help="the full loop on a scenario"))
     echo = commands.add_parser("echo", help="print a topic's messages as YAML")
@@ -42,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     count.add_argument(
         "--once", action="store_const", const=1, dest="count", help="print one message and exit"
     )
-    count.add_argument("--count", type=int, help="print N messages and exit")
+    count.add_argument("--count", type=_count, help="print N messages and exit")
     for name, (_, text) in _NODES.items():
         commands.add_parser(name, help=f"{text} (arguments go to the node: --ros-args ...)")
     # offline tools: each registers its parser and a ``func`` that runs it
@@ -66,7 +74,13 @@ def main(argv: list[str] | None = None) -> int:
         return module.main([f"tipover {argv[0]}", *argv[1:]])
     args = _parser().parse_args(argv)
     if hasattr(args, "func"):
-        return int(args.func(args))
+        from tipover_core.errors import TipoverError
+
+        try:
+            return int(args.func(args))
+        except (TipoverError, OSError) as err:  # a bad scenario, file or path: one line
+            print(f"tipover {args.command}: {err}", file=sys.stderr)
+            return 1
     if args.command == "run":
         from tipover_predictor import launcher
 

@@ -2,8 +2,9 @@
 
 It runs the simulator, predictor, scenario player and, with ``--record BAG``, the recorder.
 
-The nodes run as separate processes on one DDS domain (``--domain-id``; by default this
-launcher's own, derived from its pid so that two runs on a machine do not cross-talk) with
+The nodes run as separate processes on one DDS domain (``--domain-id``; by default the
+exported ``ROS_DOMAIN_ID``, else this launcher's own, derived from its pid so that two runs on
+a machine do not cross-talk) with
 discovery kept on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise. The
 scenario player starts once the predictor gives valid margins, so the script is not played
 into a void. While it runs the launcher prints one line per alert-level change and a status
@@ -39,6 +40,40 @@ _STOP_GRACE_S = 5.0  # wall time a node gets to exit after SIGINT before it is k
 _PR_SET_PDEATHSIG = 1
 
 
+def _domain_id(text: str) -> int:
+    """A ROS domain id in 0..101, the range ROS 2 gives for Linux without port clashes."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= value <= 101:
+        raise argparse.ArgumentTypeError(f"{value} is outside 0..101")
+    return value
+
+
+def _positive(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _new_bag(text: str) -> str:
+    """A bag directory that does not exist yet (checked before any node starts)."""
+    if os.path.exists(text):
+        raise argparse.ArgumentTypeError(f"{text} exists already; choose a new bag name")
+    return text
+
+
+def _default_domain() -> int:
+    env = os.environ.get("ROS_DOMAIN_ID", "")
+    return int(env) if env.isdigit() and int(env) <= 101 else 1 + os.getpid() % 101
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``tipover run`` options."""
     parser.add_argument(
@@ -49,9 +84,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--machine-yaml", default="", help="machine YAML (default: bundled)")
     parser.add_argument(
         "--domain-id",
-        type=int,
-        default=1 + os.getpid() % 101,
-        help="ROS_DOMAIN_ID of the run (default: from the pid, 1..101)",
+        type=_domain_id,
+        default=_default_domain(),
+        help="ROS_DOMAIN_ID of the run, 0..101 (default: the exported ROS_DOMAIN_ID, else one "
+        "from the pid)",
     )
     parser.add_argument(
         "--time-scale",
@@ -69,12 +105,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--record",
         metavar="BAG",
+        type=_new_bag,
         default="",
         help="also record every project topic into this new bag directory",
     )
     parser.add_argument(
         "--status-period",
-        type=float,
+        type=_positive,
         default=1.0,
         help="seconds between status lines (default: %(default)s)",
     )
@@ -158,7 +195,11 @@ class StreamPrinter(Node):
 
     def _on_status(self) -> None:
         m = self._margin
-        if m is None or m.level == StabilityMargin.LEVEL_STALE:
+        if m is None:
+            print("         waiting for the predictor (a first start compiles its kernels, "
+                  "about 15 s)", flush=True)  # fmt: skip
+            return
+        if m.level == StabilityMargin.LEVEL_STALE:
             print("         no valid prediction (STALE)", flush=True)
             return
         print(

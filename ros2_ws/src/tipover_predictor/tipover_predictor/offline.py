@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         ("peak forward rotation", f"{math.degrees(peak):.2f}° at {s.t_peak:.2f} s"),
         ("fell over", "yes" if res.fell else "no"),
         ("settled (pitch within 0.1° of final) after", t(settling_time(res))),
-        ("friction needed at the pivot, max |F|/N", f"{friction_demand(res):.2f}"),
+        ("pivot friction needed, max |F|/N (N >= 10 % of weight)", f"{friction_demand(res):.2f}"),
         ("monitor: first WARNING", t(s.first_warning)),
         ("monitor: first DANGER", t(s.first_danger)),
         ("WARNING lead to lift-off", t(s.warning_lead)),

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -143,8 +144,15 @@ def verdict(rows: list[dict]) -> list[str]:
 
 def _options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="nominal variant only")
-    ap.add_argument("--scenario", action="append", help="only these scenarios")
-    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    ap.add_argument("--scenario", action="append", metavar="NAME",
+                    help="only this scenario (repeat the option for more)")  # fmt: skip
+    ap.add_argument("--workers", type=_workers, default=2, help="processes (default 2)")
+
+
+def _workers(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(text)
 
 
 def add_quality_command(commands: argparse._SubParsersAction) -> None:
@@ -156,14 +164,22 @@ def add_quality_command(commands: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m tipover_predictor.quality``."""
+    from tipover_core.errors import TipoverError
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     _options(ap)
-    return run(ap.parse_args(argv))
+    try:
+        return run(ap.parse_args(argv))
+    except TipoverError as err:
+        print(f"tipover quality: {err}", file=sys.stderr)
+        return 1
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark and print the table and the goals."""
     names = args.scenario or bundled_scenarios()
+    for name in names:  # a typo is named at once, not from inside a worker
+        load_scenario(name)
     variants = VARIANTS[:1] if args.quick else VARIANTS
     cases = [(n, v) for n in names for v in variants]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:

@@ -50,7 +50,7 @@ def _recover(args: argparse.Namespace) -> int:
         extra = f", {r.corrupt_chunks} corrupt chunks skipped" if r.corrupt_chunks else ""
         print(
             f"{r.path}: rebuilt, {what}{extra}; {r.lost_bytes} bytes at the end were "
-            f"incomplete (original kept as {r.path.name}.damaged)"
+            f"incomplete (original kept as {r.backup.name if r.backup else '?'})"
         )
     print(f"{Path(args.bag)}: metadata.yaml rebuilt")
     return 0
@@ -73,8 +73,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     )
     output = args.output
     if output is None and not args.no_output:
-        output = Path(args.bag).with_name(Path(args.bag).name + "_evaluated")
-    csv_path = args.csv or (Path(output).with_suffix(".csv") if output else None)
+        src = Path(args.bag)
+        if src.is_file():  # one file of a bag: beside the bag, else beside the file
+            src = src.parent if (src.parent / "metadata.yaml").is_file() else src.with_suffix("")
+        output = src.with_name(src.name + "_evaluated")
+    csv_path = args.csv or (Path(output).with_name(Path(output).name + ".csv") if output else None)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     ev = evaluate_bag(
         args.bag,

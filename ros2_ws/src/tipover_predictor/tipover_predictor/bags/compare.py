@@ -36,6 +36,8 @@ class Comparison:
         level_differs: of those, the ones with another alert level.
         fields: per field, in how many matched cycles it differs.
         first: stamp [s] and differing fields of the first differing cycle, if any.
+        stale: recorded STALE margins, not compared (they carry no prediction, and those of
+            the node's timer answer no joint state).
     """
 
     recorded: int
@@ -44,6 +46,7 @@ class Comparison:
     level_differs: int
     fields: dict[str, int] = field(default_factory=dict)
     first: tuple[float, tuple[str, ...]] | None = None
+    stale: int = 0
 
 
 def fields_equal(a: Any, b: Any) -> bool:
@@ -65,7 +68,7 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
     for c in cycles:
         msg = convert.stability_margin(c.out, c.time)
         offline.setdefault(convert.stamp_to_ns(msg.header.stamp), msg)
-    recorded = matched = identical = level_differs = 0
+    recorded = matched = identical = level_differs = stale = 0
     counts: Counter[str] = Counter()
     first = None
     with BagReader(bag) as reader:
@@ -73,6 +76,7 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
         for m in stream:
             rec = reader.decode(m)
             if rec.level == AlertLevel.STALE:
+                stale += 1
                 continue
             recorded += 1
             stamp = convert.stamp_to_ns(rec.header.stamp)
@@ -91,7 +95,7 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
             level_differs += "level" in bad
             if first is None:
                 first = (stamp * 1e-9, bad)
-    return Comparison(recorded, matched, identical, level_differs, dict(counts), first)
+    return Comparison(recorded, matched, identical, level_differs, dict(counts), first, stale)
 
 
 def format_comparison(c: Comparison, t0: float) -> str:
@@ -101,7 +105,8 @@ def format_comparison(c: Comparison, t0: float) -> str:
     lines = [
         f"compared with the bag's {MARGIN_TOPIC}: {c.identical} of {c.matched} cycles identical "
         f"bit for bit ({c.recorded - c.matched} recorded without an offline cycle at their "
-        f"stamp); alert level differs in {c.level_differs}"
+        f"stamp; {c.stale} STALE margins not compared); alert level differs in "
+        f"{c.level_differs}"
     ]
     if c.first is not None:
         t, fields = c.first

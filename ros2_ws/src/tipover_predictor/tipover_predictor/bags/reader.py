@@ -27,6 +27,7 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import breakup_chunk
 from mcap.summary import Summary
+from mcap.writer import MCAP0_MAGIC
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
@@ -67,12 +68,12 @@ def bag_files(path: Path) -> list[Path]:
         if not files:
             raise BagError(path, "is not a bag: no metadata.yaml and no .mcap file")
         return files
+    info = read_metadata(meta)
     try:
-        info = yaml_io.safe_load(meta.read_text())["rosbag2_bagfile_information"]
         storage = info.get("storage_identifier", "")
         names = list(info["relative_file_paths"])
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as err:
-        raise BagError(meta, f"is not a rosbag2 metadata file ({err!r})") from None
+    except (AttributeError, KeyError, TypeError):
+        raise BagError(meta, "is not a rosbag2 metadata file (no relative_file_paths)") from None
     if storage != "mcap":
         raise BagError(path, f"storage {storage!r} is not supported (only mcap)")
     files = [path / Path(n).name for n in names]
@@ -97,6 +98,31 @@ def _types_of(schema: Schema) -> dict[str, Any]:
     raise TypesysError(f"schema encoding {schema.encoding!r} is neither ros2msg nor ros2idl")
 
 
+def read_metadata(meta: Path) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` mapping of a ``metadata.yaml``.
+
+    Raises:
+        BagError: unreadable, not UTF-8, not YAML, or without that mapping.
+    """
+    try:
+        data = yaml_io.safe_load(meta.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise BagError(meta, f"cannot be read ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise BagError(meta, f"is not a rosbag2 metadata file (not UTF-8 text at byte "
+                             f"{err.start})") from None  # fmt: skip
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or type(err).__name__
+        cause = f"is not a rosbag2 metadata file (not YAML: {problem}{line})"
+        raise BagError(meta, cause) from None
+    info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
+    if not isinstance(info, dict):
+        raise BagError(meta, "is not a rosbag2 metadata file (no rosbag2_bagfile_information)")
+    return info
+
+
 class _File:
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -104,6 +130,9 @@ class _File:
         try:
             if path.stat().st_size == 0:
                 raise BagError(path, "is empty (0 bytes), not an MCAP file")
+            if self.stream.read(len(MCAP0_MAGIC)) != MCAP0_MAGIC:
+                raise BagError(path, "is not an MCAP file (no MCAP magic at its start)")
+            self.stream.seek(0)
             self.reader = SeekingReader(self.stream, validate_crcs=True)
             summary = self.reader.get_summary()
         except BagError:

@@ -5,8 +5,10 @@ a half-written chunk, and no ``metadata.yaml``. :func:`recover` reads each damag
 the start, record by record, keeps every complete chunk whose CRC and compression check out
 (a corrupt chunk in the middle is skipped with a warning), stops at the first incomplete
 record, and rewrites the file with its summary, index and rosbag2 metadata record; the
-damaged original is kept beside it as ``<name>.mcap.damaged``. Files that are intact are left
-as they are. Finally ``metadata.yaml`` is rebuilt from the files' contents.
+damaged original is kept beside it as ``<name>.mcap.damaged`` (``.damaged.1``, ... when an
+earlier recovery's is there already). Files that are intact are left as they are. Finally
+``metadata.yaml`` is rebuilt from the files' contents, keeping the ``custom_data`` of the one
+it replaces where that is readable.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from mcap.writer import Writer as McapWriter
 
 from tipover_predictor.bags import metadata as md
 from tipover_predictor.bags.errors import BagError
-from tipover_predictor.bags.reader import _DAMAGE, bag_files
+from tipover_predictor.bags.reader import _DAMAGE, bag_files, read_metadata
 
 log = logging.getLogger(__name__)
 
@@ -39,6 +41,7 @@ class FileReport:
         corrupt_chunks: chunks skipped because their CRC or compression was bad.
         lost_bytes: bytes at the end that did not form a complete record.
         end_ns: log time of its last message [ns] (0 if none).
+        backup: where the damaged original went (``None`` if intact).
     """
 
     path: Path
@@ -47,6 +50,25 @@ class FileReport:
     corrupt_chunks: int = 0
     lost_bytes: int = 0
     end_ns: int = 0
+    backup: Path | None = None
+
+
+def _backup_path(f: Path) -> Path:
+    """``<name>.mcap.damaged``, or the first free ``.damaged.N`` (an earlier recovery's)."""
+    path, n = f.with_suffix(".mcap.damaged"), 0
+    while path.exists():
+        n += 1
+        path = f.with_suffix(f".mcap.damaged.{n}")
+    return path
+
+
+def _custom_data(bag_dir: Path) -> dict[str, str]:
+    """The ``custom_data`` of the bag's ``metadata.yaml``, if it has a readable one."""
+    try:
+        data = read_metadata(bag_dir / "metadata.yaml").get("custom_data")
+    except BagError:
+        return {}
+    return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
 
 
 @dataclass
@@ -191,8 +213,17 @@ def recover(bag: str | Path) -> list[FileReport]:
         BagError: not a bag, or a file holds no MCAP data at all.
     """
     path = Path(bag)
+    if path.is_file() and path.suffix != ".mcap":
+        raise BagError(path, "is neither a bag directory nor an .mcap file")
     bag_dir = path.parent if path.is_file() else path
-    files = bag_files(bag_dir)
+    try:
+        files = bag_files(bag_dir)
+    except BagError as err:  # a metadata.yaml that is damaged too: rebuilt from the files
+        files = sorted(bag_dir.glob("*.mcap"))
+        if not files or err.path != bag_dir / "metadata.yaml":
+            raise
+        log.warning("%s; rebuilding it from the .mcap files", err)
+    custom = _custom_data(bag_dir)
     reports: list[FileReport] = []
     all_topics: dict[str, md.TopicStats] = {}
     all_files: list[md.FileStats] = []
@@ -207,7 +238,8 @@ def recover(bag: str | Path) -> list[FileReport]:
             tmp = f.with_suffix(".mcap.recovering")
             tmp.unlink(missing_ok=True)
             report, topics, stats = _rebuild(f, tmp)
-            f.replace(f.with_suffix(".mcap.damaged"))
+            report.backup = _backup_path(f)
+            f.replace(report.backup)
             tmp.replace(f)
             stats.path = f.name
             reports.append(report)
@@ -217,5 +249,5 @@ def recover(bag: str | Path) -> list[FileReport]:
             )
             known.count += t.count
         all_files.append(stats)
-    md.write_metadata(bag_dir, md.bag_metadata(list(all_topics.values()), all_files))
+    md.write_metadata(bag_dir, md.bag_metadata(list(all_topics.values()), all_files, custom))
     return reports
