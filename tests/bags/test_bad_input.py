@@ -355,3 +355,10 @@ def test_one_impossible_message_changes_no_alert(tmp_path, topic, edit):
     extra = s.time_at_level["STALE"] - clean.time_at_level["STALE"]
     assert 0.6 <= extra <= 0.75
     assert s.time_at_level["OK"] == pytest.approx(clean.time_at_level["OK"] - extra, abs=0.05)
+
+
+def test_play_names_topics_it_does_not_hold_and_an_offset_past_the_end(short_bag):
+    proc = _cli("play", str(short_bag), "--topics", "/tipover/alert", "/nonexistent")
+    _assert_one_line_error(proc, "holds no /nonexistent")
+    proc = _cli("play", str(short_bag), "--start-offset", "100")
+    assert proc.returncode == 2 and "is past the end" in proc.stderr, proc.stderr

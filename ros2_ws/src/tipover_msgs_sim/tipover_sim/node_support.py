@@ -116,7 +116,8 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (TipoverError, ParameterException) as err:
-        rclpy.logging.get_logger("tipover").fatal(str(err))
+        # named after the node's module: under tipover run it says which node failed
+        rclpy.logging.get_logger(factory.__module__.rsplit(".", 1)[-1]).fatal(str(err))
         return 1
     except Exception:
         # Ctrl-C during start-up shuts the context down under the constructor, whose next

@@ -243,6 +243,15 @@ def run(args: argparse.Namespace, context: Context | None = None) -> int:
     node = None
     try:
         with BagReader(args.bag) as reader:
+            absent = [t for t in args.topics or () if t not in reader.topics]
+            if absent:
+                print(f"tipover play: {args.bag}: holds no {', '.join(absent)}", file=sys.stderr)
+                return 1
+            span = (reader.end_ns - reader.start_ns) * 1e-9
+            if args.start_offset > span:
+                print(f"tipover play: --start-offset {args.start_offset:g} s is past the end of "
+                      f"{args.bag} ({span:.1f} s)", file=sys.stderr)  # fmt: skip
+                return 2
             node = PlayerNode(reader, topics, args.exclude, args.clock, context=context)
             if not node.topics:
                 print(f"tipover play: {args.bag}: nothing to play", file=sys.stderr)
