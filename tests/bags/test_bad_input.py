@@ -362,3 +362,38 @@ def test_play_names_topics_it_does_not_hold_and_an_offset_past_the_end(short_bag
     _assert_one_line_error(proc, "holds no /nonexistent")
     proc = _cli("play", str(short_bag), "--start-offset", "100")
     assert proc.returncode == 2 and "is past the end" in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("text", "cause"),
+    [("tipover_predictor:\n  ros__parameters:\n    horizon: 2.0\n",
+      "unknown parameters ['horizon']"),
+     ('tipover_predictor:\n  ros__parameters:\n    horizon_s: "abc"\n',
+      "horizon_s must be a number, got 'abc'"),
+     ("horizon_s: 2.0\n", "expected 'tipover_predictor: ros__parameters: {...}'"),
+     ("a: [1, 2\n", "not YAML (did not find expected ',' or ']' at line 2)"),
+     (None, "cannot read it (No such file or directory)")],
+)  # fmt: skip
+def test_a_bad_params_file_is_named_in_one_line(tmp_path, text, cause):
+    """A typo in a key used to be ignored; a bad value or structure gave a traceback or a repr."""
+    from tipover_core.errors import ModelError
+    from tipover_predictor.bags.evaluate import Settings
+
+    path = tmp_path / "p.yaml"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(ModelError) as exc:
+        Settings.from_params_file(path)
+    assert str(exc.value).startswith(f"{path}: ") and cause in str(exc.value)
+    assert "\n" not in str(exc.value) and "Mark object" not in str(exc.value)
+
+
+def test_the_params_file_sets_every_monitor_parameter_of_the_node(tmp_path):
+    """band_every and the band widths were dropped offline, so a replay differed from the node."""
+    from tipover_predictor.bags.evaluate import Settings
+
+    path = tmp_path / "p.yaml"
+    path.write_text("tipover_predictor:\n  ros__parameters:\n    band_every: 5\n"
+                    "    payload_band: 0.1\n    suspension_band: 0.2\n")  # fmt: skip
+    c = Settings.from_params_file(path).monitor
+    assert (c.band_every, c.payload_band, c.suspension_band) == (5, 0.1, 0.2)

@@ -18,3 +18,10 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 def safe_load(text: str) -> Any:
     """Parse one YAML document with the safe loader (plain data only)."""
     return yaml.load(text, Loader=_LOADER)
+
+
+def describe(err: yaml.YAMLError) -> str:
+    """What a parse error says, and where, in one line (its repr holds parser objects)."""
+    mark = getattr(err, "problem_mark", None)
+    line = f" at line {mark.line + 1}" if mark is not None else ""
+    return f"{getattr(err, 'problem', None) or type(err).__name__}{line}"

@@ -130,10 +130,7 @@ class Settings:
         except OSError as err:
             raise ModelError(f"{path}: cannot read it ({err.strerror})") from None
         except yaml.YAMLError as err:
-            where = getattr(err, "problem_mark", None)
-            line = f" at line {where.line + 1}" if where is not None else ""
-            problem = getattr(err, "problem", None) or type(err).__name__
-            raise ModelError(f"{path}: not YAML ({problem}{line})") from None
+            raise ModelError(f"{path}: not YAML ({yaml_io.describe(err)})") from None
         node = data.get("tipover_predictor", next(iter(data.values()), None)) if (
             isinstance(data, dict) and data) else None  # fmt: skip
         params = node.get("ros__parameters") if isinstance(node, dict) else None

@@ -112,10 +112,7 @@ def read_metadata(meta: Path) -> dict[str, Any]:
         raise BagError(meta, f"is not a rosbag2 metadata file (not UTF-8 text at byte "
                              f"{err.start})") from None  # fmt: skip
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        line = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(err, "problem", None) or type(err).__name__
-        cause = f"is not a rosbag2 metadata file (not YAML: {problem}{line})"
+        cause = f"is not a rosbag2 metadata file (not YAML: {yaml_io.describe(err)})"
         raise BagError(meta, cause) from None
     info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
     if not isinstance(info, dict):
