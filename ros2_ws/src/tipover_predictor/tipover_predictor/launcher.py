@@ -178,6 +178,7 @@ class StreamPrinter(Node):
         self._t0: float | None = None
         self._level: int | None = None
         self._margin: StabilityMargin | None = None
+        self._told_waiting = False
 
     def _t(self, msg: StabilityMargin | TipoverAlert) -> float:
         t = convert.stamp_to_s(msg.header.stamp)
@@ -196,8 +197,10 @@ class StreamPrinter(Node):
     def _on_status(self) -> None:
         m = self._margin
         if m is None:
-            print("         waiting for the predictor (a first start compiles its kernels, "
-                  "about 15 s)", flush=True)  # fmt: skip
+            if not self._told_waiting:  # once: the status lines resume with its first margin
+                print("         waiting for the predictor (a first start compiles its kernels, "
+                      "about 15 s)", flush=True)  # fmt: skip
+                self._told_waiting = True
             return
         if m.level == StabilityMargin.LEVEL_STALE:
             print("         no valid prediction (STALE)", flush=True)
