@@ -295,3 +295,30 @@ def test_predictor_defaults_are_the_monitor_defaults(ros_context):
         assert node.monitor.config == MonitorConfig()
     finally:
         node.destroy_node()
+
+
+def test_the_predictor_times_valve_commands_by_its_clock_where_their_stamps_fail(
+    ros_context, capfd
+):
+    """An unset stamp counts from arrival; one older than the deadman is named in the log.
+
+    The machine's deadman counts from arrival, the predictor's from the stamp: a sender whose
+    clock lags 0.25 s had its commands counted as neutral without a word.
+    """
+    from tipover_msgs_sim.msg import ValveCommand
+    from tipover_predictor.predictor_node import PredictorNode
+    from tipover_sim import convert
+
+    node = PredictorNode(context=ros_context)
+    try:
+        msg = ValveCommand()
+        msg.spool = 0.5
+        before = node._now()
+        node._on_valve(0, msg)  # stamp 0: unset
+        assert node.monitor.input_stamps.boom >= before
+        assert "counted as neutral" not in capfd.readouterr().err
+        msg.header.stamp = convert.s_to_stamp(node._now() - 0.25)
+        node._on_valve(1, msg)
+        assert "stamped 0.25" in capfd.readouterr().err
+    finally:
+        node.destroy_node()

@@ -155,6 +155,14 @@ class PredictorNode(Node):
             if stamp == 0.0 and received is not None:
                 stamp = received  # an unset stamp: the command counts from its arrival
             self.monitor.on_valves(stamp, function, msg.spool, received=received)
+            deadman = self.monitor.config.deadman
+            if received is not None and received - stamp > deadman:
+                # the machine's deadman counts from arrival, this node's from the stamp
+                self.get_logger().warning(
+                    f"valve command stamped {received - stamp:.3f} s before it arrived "
+                    f"(deadman {deadman:.3f} s): counted as neutral; is its clock behind?",
+                    throttle_duration_sec=5.0,
+                )
         except StateError as err:
             self._reject(err)
 
