@@ -392,13 +392,14 @@ class Monitor:
                              f"later than the previous {previous:.6f} s (the clock started "
                              "again: the monitor starts over)", stamp)  # fmt: skip
         self._check_stamp(stamp, received, "joint state")
+        names = list(names)  # once: a message's names may be any sequence
         idx = []
         for name in self.config.joint_names:
             if name not in names:
-                self._reject(received, "joint state", f"joint {name!r}", list(names))
-            if list(names).count(name) > 1:
-                self._reject(received, "joint state", f"joint {name!r} once", list(names))
-            idx.append(list(names).index(name))
+                self._reject(received, "joint state", f"joint {name!r}", names)
+            if names.count(name) > 1:
+                self._reject(received, "joint state", f"joint {name!r} once", names)
+            idx.append(names.index(name))
         n = len(names)
         if len(position) != n or len(velocity) not in (0, n) or len(effort) not in (0, n):
             self._reject(received, "joint state arrays",

@@ -58,6 +58,12 @@ def stamp_to_s(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def stamp_or_arrival(stamp: Time, arrival: float | None) -> float:
+    """Seconds [s] of a message stamp; an unset (zero) one counts as ``arrival`` if known."""
+    t = stamp_to_s(stamp)
+    return arrival if t == 0.0 and arrival is not None else t
+
+
 def s_to_stamp(t: float) -> Time:
     """Message stamp of ``t`` seconds (finite, >= 0)."""
     sec = math.floor(t)

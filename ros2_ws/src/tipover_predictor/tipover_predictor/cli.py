@@ -21,6 +21,8 @@ import argparse
 import importlib
 import sys
 
+from tipover_predictor.arg_types import positive_int
+
 # Node commands hand the rest of the command line to the node (``--ros-args -p name:=value``),
 # so they bypass argparse, which cannot pass ``--ros-args`` through a sub-command.
 _NODES = {
@@ -28,12 +30,6 @@ _NODES = {
     "predict": ("tipover_predictor.predictor_node", "the predictor node"),
     "play-scenario": ("tipover_sim.scenario_player", "the scenario player node"),
 }
-
-
-def _count(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return int(text)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -50,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     count.add_argument(
         "--once", action="store_const", const=1, dest="count", help="print one message and exit"
     )
-    count.add_argument("--count", type=_count, help="print N messages and exit")
+    count.add_argument("--count", type=positive_int, help="print N messages and exit")
     for name, (_, text) in _NODES.items():
         commands.add_parser(name, help=f"{text} (arguments go to the node: --ros-args ...)")
     # offline tools: each registers its parser and a ``func`` that runs it

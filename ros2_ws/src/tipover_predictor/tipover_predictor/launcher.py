@@ -32,6 +32,7 @@ from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 
 from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert
+from tipover_predictor.arg_types import positive_float
 from tipover_sim import convert, qos
 
 _LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")
@@ -48,17 +49,6 @@ def _domain_id(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if not 0 <= value <= 101:
         raise argparse.ArgumentTypeError(f"{value} is outside 0..101")
-    return value
-
-
-def _positive(text: str) -> float:
-    """A finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
     return value
 
 
@@ -111,7 +101,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--status-period",
-        type=_positive,
+        type=positive_float,
         default=1.0,
         help="seconds between status lines (default: %(default)s)",
     )

@@ -151,9 +151,7 @@ class PredictorNode(Node):
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
         try:
             received = self._received()
-            stamp = convert.stamp_to_s(msg.header.stamp)
-            if stamp == 0.0 and received is not None:
-                stamp = received  # an unset stamp: the command counts from its arrival
+            stamp = convert.stamp_or_arrival(msg.header.stamp, received)
             self.monitor.on_valves(stamp, function, msg.spool, received=received)
             deadman = self.monitor.config.deadman
             if received is not None and received - stamp > deadman:

@@ -34,6 +34,7 @@ from tipover_core.evaluate import SensorModel, monitor_simulation, summarize
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig
 from tipover_core.scenarios import bundled_scenarios, load_scenario
+from tipover_predictor.arg_types import positive_int
 
 SAFE = ("safe_pick_and_place",)
 """Scenarios in which nothing should be raised."""
@@ -146,13 +147,7 @@ def _options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="nominal variant only")
     ap.add_argument("--scenario", action="append", metavar="NAME",
                     help="only this scenario (repeat the option for more)")  # fmt: skip
-    ap.add_argument("--workers", type=_workers, default=2, help="processes (default 2)")
-
-
-def _workers(text: str) -> int:
-    if not text.isdigit() or int(text) < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return int(text)
+    ap.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
 
 
 def add_quality_command(commands: argparse._SubParsersAction) -> None:

@@ -395,9 +395,9 @@ class OfflinePredictor:
                     raise
                 m.on_pitch(stamp, q3, q3_rate)
             else:
-                stamp = convert.stamp_to_s(msg.header.stamp)
-                if stamp == 0.0 and math.isfinite(m.clock):
-                    stamp = m.clock  # an unset stamp: as the node, from its arrival
+                # an unset stamp counts from its arrival, as in the node: the monitor's clock
+                arrival = m.clock if math.isfinite(m.clock) else None
+                stamp = convert.stamp_or_arrival(msg.header.stamp, arrival)
                 m.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
         except StateError as err:
             self._reject(topic, err)
