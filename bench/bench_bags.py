@@ -36,7 +36,9 @@ from tipover_core.scenarios import load_scenario
 from tipover_core.stepper import MachineStepper
 from tipover_core.monitor import Monitor
 from tipover_predictor.bags.topics import PROJECT_TOPICS
-from tipover_sim import convert
+from tipover_ros import convert
+from tipover_predictor import messages
+from tipover_sim import messages as sim_messages
 
 rate, duration = float(sys.argv[1]), float(sys.argv[2])
 rclpy.init()
@@ -46,14 +48,14 @@ snap = MachineStepper(model).snapshot()
 out = Monitor(model).step(0.0)
 msgs = {
     "/joint_states": convert.joint_state(snap, 1.0),
-    "/base/state": convert.base_state(snap, 1.0, model),
+    "/base/state": sim_messages.base_state(snap, 1.0, model),
     "/base/imu": convert.imu(snap, 1.0, 9.81),
-    "/hydraulics/state": convert.hydraulic_state(snap, 1.0),
-    "/tipover/margin": convert.stability_margin(out, 1.0),
-    "/valves/boom": convert.valve_command(0.1, 1.0),
-    "/valves/stick": convert.valve_command(0.2, 1.0),
-    "/tipover/alert": convert.tipover_alert(out, 1.0),
-    "/diagnostics": convert.diagnostics(out, 1.0, "bench", "bench"),
+    "/hydraulics/state": sim_messages.hydraulic_state(snap, 1.0),
+    "/tipover/margin": messages.stability_margin(out, 1.0),
+    "/valves/boom": sim_messages.valve_command(0.1, 1.0),
+    "/valves/stick": sim_messages.valve_command(0.2, 1.0),
+    "/tipover/alert": messages.tipover_alert(out, 1.0),
+    "/diagnostics": messages.diagnostics(out, 1.0, "bench", "bench"),
 }
 every = {"/tipover/margin": 2, "/valves/boom": 2, "/valves/stick": 2,
          "/tipover/alert": int(rate), "/diagnostics": int(rate)}

@@ -53,7 +53,8 @@ def main() -> None:
     from tipover_core.scenarios import load_scenario
     from tipover_core.stepper import MachineStepper
     from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert, ValveCommand
-    from tipover_sim import convert, qos
+    from tipover_ros import convert, qos
+    from tipover_sim import messages as sim_messages
 
     predictor = subprocess.Popen(
         [
@@ -104,7 +105,7 @@ def main() -> None:
             stepper.advance(0.01)
             if round(stepper.t * 100) % 2 == 0:
                 for pub, spool in zip(pub_valves, u, strict=True):
-                    pub.publish(convert.valve_command(spool, now()))
+                    pub.publish(sim_messages.valve_command(spool, now()))
         snap = stepper.snapshot()
         t = now()
         pub_joints.publish(convert.joint_state(snap, t))

@@ -66,9 +66,10 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     from tipover_core.alerts import AlertLevel
     from tipover_core.monitor import MonitorConfig
     from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_predictor import messages
     from tipover_predictor.bags.evaluate import Settings, evaluate_bag
     from tipover_predictor.bags.reader import BagReader
-    from tipover_sim import convert, qos
+    from tipover_ros import qos
 
     tmp = tmp_path_factory.mktemp("live")
     processes = Processes(tmp)
@@ -107,7 +108,7 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
     for inputs, into in (("stamps", offline), ("recorded", replayed)):
         ev = evaluate_bag(bag, settings=settings, inputs=inputs)
         for c in ev.cycles:
-            m = convert.stability_margin(c.out, c.time)
+            m = messages.stability_margin(c.out, c.time)
             into.setdefault(_ns(m), m)
     # the bag holds the node's inputs from the first joint state, and from the last cycle whose
     # inputs it lacks (DDS discovery can give the recorder a publisher seconds after the node)

@@ -59,7 +59,7 @@ def test_plays_everything_in_order_with_timing_and_clock(short_bag, processes, p
     from sensor_msgs.msg import JointState
 
     from tipover_msgs_sim.msg import StabilityMargin
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     joints = probe.record(JointState, "/joint_states", qos.STATE)
     margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
@@ -96,7 +96,7 @@ def test_topic_filter_and_start_offset(short_bag, processes, probe):
     from sensor_msgs.msg import JointState
 
     from tipover_msgs_sim.msg import ValveCommand
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     joints = probe.record(JointState, "/joint_states", qos.STATE)
     valves = probe.record(ValveCommand, "/valves/boom", qos.VALVE)
@@ -133,7 +133,7 @@ def test_a_looped_replay_restarts_the_predictor(short_bag, processes, probe):
     alert still at OK.
     """
     from tipover_msgs_sim.msg import StabilityMargin
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
     processes.start("predictor", "tipover_predictor.predictor_node", use_sim_time=True)

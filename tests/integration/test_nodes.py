@@ -37,7 +37,7 @@ def _stamp(msg) -> float:
 def _alert_qos():
     from rclpy.qos import QoSProfile
 
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     # Same durability and reliability as the publisher, a deeper queue so none is missed.
     return QoSProfile(depth=50, reliability=qos.ALERT.reliability, durability=qos.ALERT.durability)
@@ -52,7 +52,7 @@ def _valid(margins):
 def _start_loop(launch, probe, scenario: str, **sim_params):
     """Simulator and predictor up, with valid margins: return the recordings."""
     from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     rec = {
         "margin": probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN),
@@ -166,7 +166,8 @@ def test_killing_the_simulator_gives_stale_within_the_limit(launch, probe):
 
 def test_bad_valve_commands_are_rejected_and_the_deadman_returns_to_neutral(launch, probe):
     from tipover_msgs_sim.msg import HydraulicState, ValveCommand
-    from tipover_sim import convert, qos
+    from tipover_ros import qos
+    from tipover_sim import messages as sim_messages
 
     hydraulics = probe.record(HydraulicState, "/hydraulics/state", qos.STATE)
     pub = probe.node.create_publisher(ValveCommand, "/valves/boom", qos.VALVE)
@@ -179,7 +180,7 @@ def test_bad_valve_commands_are_rejected_and_the_deadman_returns_to_neutral(laun
     bad = [math.nan, math.inf, -math.inf, 1.5, -1.01]
     t_bad = probe.now()
     for i in range(25):
-        pub.publish(convert.valve_command(bad[i % len(bad)], probe.now()))
+        pub.publish(sim_messages.valve_command(bad[i % len(bad)], probe.now()))
         probe.spin_for(0.02)
     n = len(hydraulics)
     probe.spin_for(0.5)
@@ -191,7 +192,7 @@ def test_bad_valve_commands_are_rejected_and_the_deadman_returns_to_neutral(laun
 
     for _ in range(50):  # 0.8 for 1 s at 50 Hz, then silence
         t_last = probe.now()
-        pub.publish(convert.valve_command(0.8, t_last))
+        pub.publish(sim_messages.valve_command(0.8, t_last))
         probe.spin_for(0.02)
     probe.spin_for(1.0)
     held = boom_spools(t_last - 0.3, t_last + DEADMAN_S - 0.05)
@@ -217,7 +218,7 @@ def test_simulated_clock_runs_faster_than_real_time(launch, probe):
     from rosgraph_msgs.msg import Clock
 
     from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     clock = probe.record(
         Clock, "/clock", QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -307,7 +308,7 @@ def test_the_predictor_times_valve_commands_by_its_clock_where_their_stamps_fail
     """
     from tipover_msgs_sim.msg import ValveCommand
     from tipover_predictor.predictor_node import PredictorNode
-    from tipover_sim import convert
+    from tipover_ros import convert
 
     node = PredictorNode(context=ros_context)
     try:

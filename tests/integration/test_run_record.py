@@ -37,7 +37,7 @@ def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_dom
     from tipover_predictor.bags.compare import compare_with_recorded
     from tipover_predictor.bags.evaluate import evaluate_bag
     from tipover_predictor.bags.reader import BagReader
-    from tipover_sim import convert
+    from tipover_ros import convert
 
     scenario, bag = tmp_path / "short_move.yaml", tmp_path / "bag"
     scenario.write_text(_SCENARIO)

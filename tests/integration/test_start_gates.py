@@ -21,7 +21,7 @@ def _listen(probe, kind: str) -> list[list]:
     from sensor_msgs.msg import Imu, JointState
 
     from tipover_msgs_sim.msg import ValveCommand
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     if kind == "player":
         topics = [(ValveCommand, t, qos.VALVE) for t in ("/valves/boom", "/valves/stick")]
@@ -82,7 +82,7 @@ def test_predictor_takes_inputs_once_its_margins_have_their_audience(probe, seco
 
     from tipover_msgs_sim.msg import StabilityMargin
     from tipover_predictor.predictor_node import PredictorNode
-    from tipover_sim import qos
+    from tipover_ros import qos
 
     wait_s = 1.5
     gate = [Parameter("min_subscribers", value=2), Parameter("wait_s", value=wait_s)]

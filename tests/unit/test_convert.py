@@ -1,9 +1,15 @@
-"""tipover_sim.convert: core results to messages, REP-103 signs, stamps (no DDS needed)."""
+"""Core results to messages and back, REP-103 signs, stamps (no DDS needed).
+
+The conversions live in three modules by the package that owns each message type:
+``tipover_ros.convert`` (standard messages), ``tipover_sim.messages`` and
+``tipover_predictor.messages``.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -19,10 +25,12 @@ pytestmark = pytest.mark.ros  # needs the built messages
 
 @pytest.fixture(scope="module")
 def cv():
-    """tipover_sim.convert, imported only once the ros marker has not skipped the test."""
-    from tipover_sim import convert
+    """The three conversion modules as one namespace, imported once the ros marker passed."""
+    from tipover_predictor import messages
+    from tipover_ros import convert
+    from tipover_sim import messages as sim_messages
 
-    return convert
+    return SimpleNamespace(**{**vars(convert), **vars(sim_messages), **vars(messages)})
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The colcon install of tipover_msgs_sim ships tipover_core whole, data files included."""
+"""tipover_core installs whole, data files included: by colcon, and by pip with no ROS at all."""
 
 import json
 import os
@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-SRC = Path(__file__).resolve().parents[2] / "ros2_ws" / "src" / "tipover_msgs_sim"
+ROOT = Path(__file__).resolve().parents[2]
+SRC = ROOT / "ros2_ws" / "src" / "tipover_core"
 
 # Without the source tree on the path, tipover_core must come from the install; lists the
 # package's files and the data files as importlib.resources sees them.
@@ -51,3 +52,46 @@ def test_installed_tipover_core_matches_source_and_loads_its_data() -> None:
     assert probe["files"] == expected
     assert probe["yaml"], "no YAML data files installed in tipover_core/data"
     assert all(probe["yaml"].values()), f"empty YAML data files: {probe['yaml']}"
+
+
+# In the ROS-free venv: the model builds and computes, and no ROS package is importable.
+_PIP_PROBE = """
+import importlib.util, json
+from tipover_core.model import LogLoaderModel
+m = LogLoaderModel()
+q = m.static_equilibrium(0.9, -2.2)
+print(json.dumps({"q": [float(v) for v in q],
+                  "rclpy": importlib.util.find_spec("rclpy") is not None}))
+"""
+
+
+@pytest.mark.slow
+def test_pip_installs_tipover_core_into_a_venv_without_ros(tmp_path: Path) -> None:
+    """``pip install ros2_ws/src/tipover_core`` in a fresh venv: no ROS wheel, a working model.
+
+    The dependencies come from the pip cache that scripts/setup.sh filled (the same pins,
+    ``requirements-lock.txt``); the build uses the venv's own setuptools.
+    """
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    python = venv / "bin" / "python"
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONPATH", "AMENT_PREFIX_PATH", "LD_LIBRARY_PATH", "VIRTUAL_ENV")
+    }
+    # pip's own warnings about this machine's absent mirrors are not failures
+    install = subprocess.run(
+        [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
+         "--no-input", "-c", str(ROOT / "requirements-lock.txt"), str(SRC)],
+        env=env, capture_output=True, text=True, timeout=600, check=False,
+    )  # fmt: skip
+    assert install.returncode == 0, install.stderr[-3000:]
+    probe = subprocess.run(
+        [str(python), "-c", _PIP_PROBE], env=env, cwd=tmp_path,
+        capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert probe.returncode == 0, probe.stderr[-3000:]
+    out = json.loads(probe.stdout.splitlines()[-1])
+    assert not out["rclpy"], "rclpy is importable in the ROS-free venv"
+    assert len(out["q"]) == 5 and 0.8 < out["q"][3] < 1.0

@@ -11,14 +11,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[2] / "ros2_ws" / "src" / "tipover_msgs_sim"
+SRC = Path(__file__).resolve().parents[2] / "ros2_ws" / "src" / "tipover_core"
 
 # Imports every tipover_core module in turn and reports, per module, the top-level ROS
 # packages that importing it added to sys.modules.
 _PROBE = """
 import importlib, json, pkgutil, sys
 ROS = {"rclpy", "rosidl_runtime_py", "rosidl_parser", "rcl_interfaces", "builtin_interfaces",
-       "std_msgs", "sensor_msgs", "diagnostic_msgs", "tipover_msgs_sim", "tipover_sim"}
+       "std_msgs", "sensor_msgs", "diagnostic_msgs", "tipover_msgs_sim", "tipover_sim",
+       "tipover_ros"}
 def ros_loaded():
     return {m.split(".")[0] for m in sys.modules} & ROS
 import tipover_core

@@ -8,7 +8,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 
 # Generates (among others) the Python package `tipover_msgs_sim`; that name is therefore
-# taken, and our own Python code lives in tipover_core and tipover_sim.
+# taken, and the simulator's Python code lives in tipover_sim.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/BaseState.msg"
   "msg/HydraulicState.msg"
@@ -18,8 +18,6 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES builtin_interfaces std_msgs
 )
 
-# Installs each whole directory, so tipover_core/data/*.yaml ships with the code.
-ament_python_install_package(tipover_core)
 ament_python_install_package(tipover_sim)
 
 # Directories that may be empty (and therefore absent from a git checkout) are skipped.

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>
     Tip-over prediction for a hydraulic log-loader on a compliant base: the interface
-    messages, the ROS-free model library tipover_core and the simulator node (tipover_sim).
+    messages and the simulator side (tipover_sim: the simulator node and the scenario player).
   </description>
   <maintainer email="tipover@example.com">tipover maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -18,13 +18,16 @@
   <depend>std_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
+  <exec_depend>tipover_core</exec_depend>
+  <exec_depend>tipover_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

@@ -10,14 +10,23 @@
   <maintainer email="tipover@example.com">tipover maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>tipover_core</exec_depend>
+  <exec_depend>tipover_ros</exec_depend>
   <exec_depend>tipover_msgs_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
   <!-- rosbags, mcap, rich and dask have no rosdep keys: pip install -r requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>

@@ -1,4 +1,5 @@
-"""ROS 2 adapters of the tipover model: message conversion, QoS profiles, simulator node.
+"""The simulator side of tipover: the simulator node, the scenario player and their messages.
 
-This is the only layer of tipover_msgs_sim that imports rclpy; ``tipover_core`` stays ROS-free.
+The model they run is ``tipover_core``; the adapters they share with the predictor are
+``tipover_ros``.
 """

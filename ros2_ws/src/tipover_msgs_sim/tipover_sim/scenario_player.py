@@ -22,9 +22,10 @@ from rclpy.task import Future
 from tipover_core.frames import FUNCTION_NAMES
 from tipover_core.scenarios import load_scenario
 from tipover_msgs_sim.msg import ValveCommand
-from tipover_sim import convert, qos
-from tipover_sim.node_support import POSITIVE, declare, require, run_node
-from tipover_sim.subscriber_gate import SubscriberGate
+from tipover_ros import qos
+from tipover_ros.node_support import POSITIVE, declare, require, run_node
+from tipover_ros.subscriber_gate import SubscriberGate
+from tipover_sim import messages
 
 
 class ScenarioPlayer(Node):
@@ -60,7 +61,7 @@ class ScenarioPlayer(Node):
         ended = t > self._scenario.duration
         valves = (0.0, 0.0) if ended else self._scenario.valves_at(t)
         for pub, spool in zip(self._pubs, valves, strict=True):
-            pub.publish(convert.valve_command(spool, now))
+            pub.publish(messages.valve_command(spool, now))
         if ended and not self.finished.done():
             self.get_logger().info(f"{self._scenario.name} finished")
             self.finished.set_result(True)

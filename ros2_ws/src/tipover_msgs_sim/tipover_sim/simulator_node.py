@@ -5,7 +5,7 @@ Subscribes ``/valves/boom`` and ``/valves/stick`` (ValveCommand); publishes at `
 with ``publish_clock``, ``/clock``. Simulated time follows the steady wall clock, scaled by
 ``time_scale`` (which needs ``publish_clock``: other nodes then run on ``use_sim_time``). It
 starts once ``/joint_states`` and ``/base/imu`` have ``min_subscribers`` subscribers each
-(default 0: at once; see :mod:`tipover_sim.subscriber_gate`).
+(default 0: at once; see :mod:`tipover_ros.subscriber_gate`).
 A function whose last valid command is older than ``deadman_s`` (simulated time) returns to 0.
 
 Run: ``python -m tipover_sim.simulator_node --ros-args -p scenario:=pick_and_place``.
@@ -27,9 +27,10 @@ from tipover_core.model import LogLoaderModel
 from tipover_core.scenarios import load_scenario
 from tipover_core.stepper import MachineStepper
 from tipover_msgs_sim.msg import BaseState, HydraulicState, ValveCommand
-from tipover_sim import convert, qos
-from tipover_sim.node_support import POSITIVE, declare, require, run_node, subscribe_valves
-from tipover_sim.subscriber_gate import SubscriberGate
+from tipover_ros import convert, qos
+from tipover_ros.node_support import POSITIVE, declare, require, run_node, subscribe_valves
+from tipover_ros.subscriber_gate import SubscriberGate
+from tipover_sim import messages
 
 _SUSPENSION = ("k_rear", "k_front", "b_rear", "b_front", "natural_length")
 
@@ -93,7 +94,7 @@ class SimulatorNode(Node):
         self._gate = SubscriberGate.declared(
             self, [self._pub_joints, self._pub_imu], 0, "of joint states and IMU"
         )
-        subscribe_valves(self, self._on_valve)
+        subscribe_valves(self, ValveCommand, self._on_valve)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._start: tuple[float, float] | None = None  # (steady s, stamp of t = 0 [s])
         self._published_t = -math.inf  # simulation time of the last published state [s]
@@ -139,9 +140,9 @@ class SimulatorNode(Node):
         if self._publish_clock:
             self._pub_clock.publish(ClockMsg(clock=convert.s_to_stamp(t)))
         self._pub_joints.publish(convert.joint_state(snap, t))
-        self._pub_base.publish(convert.base_state(snap, t, self._model))
+        self._pub_base.publish(messages.base_state(snap, t, self._model))
         self._pub_imu.publish(convert.imu(snap, t, self._model.params.gravity))
-        self._pub_hydraulics.publish(convert.hydraulic_state(snap, t))
+        self._pub_hydraulics.publish(messages.hydraulic_state(snap, t))
         if snap.fell:
             self.get_logger().error("the machine has fallen over", throttle_duration_sec=5.0)
 

@@ -33,7 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert
 from tipover_predictor.arg_types import positive_float
-from tipover_sim import convert, qos
+from tipover_ros import convert, qos
 
 _LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")
 _READY_TIMEOUT_S = 60.0  # wall time allowed for simulator and predictor to give valid margins

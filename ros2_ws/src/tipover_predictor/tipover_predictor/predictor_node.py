@@ -11,7 +11,7 @@ also the monitor's arrival clock: an input stamped far ahead of it is rejected. 
 ``/tipover/alert`` (TipoverAlert, latched: on every level change and every
 ``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
 ``tipover_core.alerts``. It takes inputs once ``/tipover/margin`` has ``min_subscribers``
-subscribers (default 0: at once; see :mod:`tipover_sim.subscriber_gate`), so that a recorder
+subscribers (default 0: at once; see :mod:`tipover_ros.subscriber_gate`), so that a recorder
 holds its answers from the first.
 
 Run: ``python -m tipover_predictor.predictor_node --ros-args -p horizon_s:=3.0``.
@@ -34,9 +34,10 @@ from tipover_core.errors import StateError
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert, ValveCommand
-from tipover_sim import convert, qos
-from tipover_sim.node_support import POSITIVE, declare, require, run_node, subscribe_valves
-from tipover_sim.subscriber_gate import SubscriberGate
+from tipover_predictor import messages
+from tipover_ros import convert, qos
+from tipover_ros.node_support import POSITIVE, declare, require, run_node, subscribe_valves
+from tipover_ros.subscriber_gate import SubscriberGate
 
 _CONFIG = {  # MonitorConfig key: (default, description)
     "horizon_s": (3.0, "prediction horizon [s]"),
@@ -146,7 +147,7 @@ class PredictorNode(Node):
         self._gate_timer = None
         self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
         self.create_subscription(self._pitch_type, self._pitch_topic, self._on_pitch, qos.STATE)
-        subscribe_valves(self, self._on_valve)
+        subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
         try:
@@ -175,16 +176,16 @@ class PredictorNode(Node):
 
     def _cycle(self, now: float) -> None:
         out = self.monitor.step(now)
-        self._pub_margin.publish(convert.stability_margin(out, now))
+        self._pub_margin.publish(messages.stability_margin(out, now))
         if out.changed or now - self._last_alert >= self._heartbeat:
-            self._pub_alert.publish(convert.tipover_alert(out, now))
+            self._pub_alert.publish(messages.tipover_alert(out, now))
             self._last_alert = now
         self._last = out
 
     def _on_diagnostics(self) -> None:
         if self._last is not None:
             self._pub_diag.publish(
-                convert.diagnostics(self._last, self._now(), self.get_name(), "log_loader")
+                messages.diagnostics(self._last, self._now(), self.get_name(), "log_loader")
             )
 
 

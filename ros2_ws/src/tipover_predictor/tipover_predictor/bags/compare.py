@@ -18,9 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from tipover_core.alerts import AlertLevel
+from tipover_predictor import messages
 from tipover_predictor.bags.reader import BagReader
 from tipover_predictor.bags.topics import MARGIN_TOPIC
-from tipover_sim import convert
+from tipover_ros import convert
 
 _IGNORED = ("cycle_time", "__msgtype__")
 
@@ -66,7 +67,7 @@ def compare_with_recorded(bag: str | Path, cycles: Sequence[Any]) -> Comparison:
     """Compare the offline ``cycles`` (:class:`~.evaluate.Cycle`) with ``bag``'s margins."""
     offline = {}
     for c in cycles:
-        msg = convert.stability_margin(c.out, c.time)
+        msg = messages.stability_margin(c.out, c.time)
         offline.setdefault(convert.stamp_to_ns(msg.header.stamp), msg)
     recorded = matched = identical = level_differs = stale = 0
     counts: Counter[str] = Counter()

@@ -53,6 +53,7 @@ from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
 from tipover_core.predict import BranchResult, Rollout
+from tipover_predictor import messages
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
 from tipover_predictor.bags.reader import BagReader
@@ -68,7 +69,7 @@ from tipover_predictor.bags.topics import (
 )
 from tipover_predictor.bags.types import from_ros, project_typestore
 from tipover_predictor.bags.writer import BagWriter
-from tipover_sim import convert
+from tipover_ros import convert
 
 log = logging.getLogger(__name__)
 
@@ -644,7 +645,7 @@ def evaluate_bag(
     )
     # each cycle's margin message, built once for the bag and the CSV
     wanted = output is not None or csv_path is not None
-    margins = [convert.stability_margin(c.out, c.time) for c in cycles] if wanted else []
+    margins = [messages.stability_margin(c.out, c.time) for c in cycles] if wanted else []
     if output is not None:
         _write_bag(Path(output), cycles, margins, settings)
     if csv_path is not None:
@@ -667,6 +668,6 @@ def _write_bag(path: Path, cycles: list[Cycle], margins: list[Any], settings: Se
             if c.alert:
                 w.write_message(
                     ALERT_TOPIC,
-                    from_ros(convert.tipover_alert(c.out, c.time), alert_type, store),
+                    from_ros(messages.tipover_alert(c.out, c.time), alert_type, store),
                     c.log_ns,
                 )

@@ -7,10 +7,10 @@ without DDS at the same rates and in the same message order: the machine is adva
 from the scenario script at ``valve_rate_hz`` after ``pre_roll_s`` of rest (as the scenario
 player sends them), and the predictor is :class:`~.evaluate.OfflinePredictor` with the
 node's default settings (``/tipover/margin`` at 50 Hz, ``/tipover/alert`` on changes and every
-second, ``/diagnostics`` at 1 Hz). The messages are built by ``tipover_sim.convert``, as the
-nodes build them. Log times are the stamps plus a few microseconds that keep the live order
-within one step: joint states, base state, IMU, hydraulics, then the valve commands and the
-predictor's outputs.
+second, ``/diagnostics`` at 1 Hz). The messages are built by ``tipover_ros.convert``,
+``tipover_sim.messages`` and ``tipover_predictor.messages``, as the nodes build them. Log
+times are the stamps plus a few microseconds that keep the live order within one step: joint
+states, base state, IMU, hydraulics, then the valve commands and the predictor's outputs.
 """
 
 from __future__ import annotations
@@ -25,13 +25,15 @@ from typing import Any, Literal
 
 from tipover_core.scenarios import load_scenario
 from tipover_core.stepper import MachineStepper
+from tipover_predictor import messages
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.evaluate import OfflinePredictor, Settings
 from tipover_predictor.bags.metadata import qos_dict
 from tipover_predictor.bags.topics import ALERT_TOPIC, MARGIN_TOPIC, PROJECT_TOPICS, VALVE_TOPICS
 from tipover_predictor.bags.types import from_ros, project_typestore
 from tipover_predictor.bags.writer import BagWriter
-from tipover_sim import convert
+from tipover_ros import convert
+from tipover_sim import messages as sim_messages
 
 EPOCH_NS = 1_735_689_600 * 1_000_000_000
 """Stamp of simulated time 0: 2025-01-01 00:00:00 UTC (fixed, so bags are reproducible)."""
@@ -145,24 +147,26 @@ def make_bag(
             ns = EPOCH_NS + round(t * 1e9)
             stamp = ns * 1e-9
             cycles = put("/joint_states", convert.joint_state(snap, stamp), ns)
-            put("/base/state", convert.base_state(snap, stamp, model), ns + _US)
+            put("/base/state", sim_messages.base_state(snap, stamp, model), ns + _US)
             cycles += put("/base/imu", convert.imu(snap, stamp, model.params.gravity), ns + 2 * _US)
-            put("/hydraulics/state", convert.hydraulic_state(snap, stamp), ns + 3 * _US)
+            put("/hydraulics/state", sim_messages.hydraulic_state(snap, stamp), ns + 3 * _US)
             if k % valve_every == 0 and t >= pre_roll_s:
                 u = sc.valves_at(t - pre_roll_s) if t - pre_roll_s <= sc.duration else (0.0, 0.0)
                 for i, (topic, spool) in enumerate(zip(VALVE_TOPICS, u, strict=True)):
-                    cycles += put(topic, convert.valve_command(spool, stamp), ns + (4 + i) * _US)
+                    cycles += put(
+                        topic, sim_messages.valve_command(spool, stamp), ns + (4 + i) * _US
+                    )
                 stepper.set_valves(u)
             for c in cycles:
                 out_ns = c.log_ns + _OUTPUT_DELAY_NS
-                put(MARGIN_TOPIC, convert.stability_margin(c.out, c.time), out_ns)
+                put(MARGIN_TOPIC, messages.stability_margin(c.out, c.time), out_ns)
                 if c.alert:
-                    put(ALERT_TOPIC, convert.tipover_alert(c.out, c.time), out_ns + 1)
+                    put(ALERT_TOPIC, messages.tipover_alert(c.out, c.time), out_ns + 1)
                 if c.time >= next_diag:
                     next_diag = c.time + 1.0
                     put(
                         "/diagnostics",
-                        convert.diagnostics(c.out, c.time, "tipover_predictor", "log_loader"),
+                        messages.diagnostics(c.out, c.time, "tipover_predictor", "log_loader"),
                         out_ns + 2,
                     )
     return Path(path)

@@ -32,7 +32,7 @@ from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import QosDict
 from tipover_predictor.bags.reader import BagMessage, BagReader
 from tipover_predictor.bags.topics import BASE_TOPIC, IMU_TOPIC, JOINT_TOPIC, VALVE_TOPICS
-from tipover_sim import convert, qos
+from tipover_ros import convert, qos
 
 INPUT_TOPICS = (JOINT_TOPIC, BASE_TOPIC, IMU_TOPIC, "/hydraulics/state", *VALVE_TOPICS)
 """What the predictor consumes (played by ``inputs_only``)."""

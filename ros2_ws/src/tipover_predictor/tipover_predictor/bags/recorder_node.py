@@ -2,7 +2,7 @@
 
 Subscribes with ``raw=True`` (no deserialization) to the project's topics, a given list, or
 every topic (``topics``: ``""`` | ``"/a,/b"`` | ``"*"``). The project's topics are subscribed
-at once with the QoS of their publishers (``tipover_sim.qos``), so a recorder started with the
+at once with the QoS of their publishers (``tipover_ros.qos``), so a recorder started with the
 nodes misses none of their first messages; other topics once a publisher has been discovered,
 with a QoS adapted to the publishers' (reliable and transient-local only if all of them offer
 it). The publishers' offered profiles go into the bag. A writer thread

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from rclpy.qos import QoSProfile
 
-from tipover_sim import qos
+from tipover_ros import qos
 
 PROJECT_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/valves/boom": ("tipover_msgs_sim/msg/ValveCommand", qos.VALVE),

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
-from tipover_sim.node_support import declare
+from tipover_ros.node_support import declare
 
 
 class SubscriberGate:

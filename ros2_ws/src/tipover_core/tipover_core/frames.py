@@ -7,7 +7,7 @@ of the picture, positive base pitch ``q3`` is **nose up**, and tipping forward o
 edge B means ``q3 < 0``.
 
 ROS messages follow REP-103 (``base_link``: x forward, y left, z up). Their pitch, a rotation
-about ``+y`` (left), is ``-q3``: positive when the nose goes down. Only ``tipover_sim.convert``
+about ``+y`` (left), is ``-q3``: positive when the nose goes down. Only ``tipover_ros.convert``
 crosses between the two.
 
 Generalized coordinates ``q`` (length :data:`NQ`, the paper's order):

@@ -22,8 +22,7 @@ from rclpy.parameter import Parameter
 
 from tipover_core.errors import TipoverError
 from tipover_core.frames import FUNCTION_NAMES
-from tipover_msgs_sim.msg import ValveCommand
-from tipover_sim import qos
+from tipover_ros import qos
 
 T = TypeVar("T")
 
@@ -41,11 +40,15 @@ def declare(node: Node, name: str, default: T, description: str) -> T:
     return node.declare_parameter(name, default, descriptor).value
 
 
-def subscribe_valves(node: Node, on_valve: Callable[[int, ValveCommand], None]) -> None:
-    """Subscribe ``on_valve(function, msg)`` to ``/valves/boom`` (0) and ``/valves/stick`` (1)."""
+def subscribe_valves(node: Node, msg_type: type, on_valve: Callable[[int, Any], None]) -> None:
+    """Subscribe ``on_valve(function, msg)`` to ``/valves/boom`` (0) and ``/valves/stick`` (1).
+
+    ``msg_type`` is ``tipover_msgs_sim.msg.ValveCommand`` (passed in: this package sits below
+    the one that defines it).
+    """
     for i, function in enumerate(FUNCTION_NAMES):
         node.create_subscription(
-            ValveCommand, f"/valves/{function}", lambda msg, i=i: on_valve(i, msg), qos.VALVE
+            msg_type, f"/valves/{function}", lambda msg, i=i: on_valve(i, msg), qos.VALVE
         )
 
 

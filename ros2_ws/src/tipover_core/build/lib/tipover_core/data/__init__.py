@@ -1,0 +1,1 @@
+"""Bundled data files (YAML): the machine, its hydraulics and the scenarios."""
