@@ -79,7 +79,7 @@ def test_every_mass_centre_and_the_total_one_are_the_models(model, tmp_path):
         pos = np.empty((4, 2))
         body_positions(model.mp, q, phase, pos)
         total = np.zeros(3)
-        for link, p_w, mass in zip(BODY_LINKS, pos, masses, strict=True):
+        for link, p_w in zip(BODY_LINKS, pos, strict=True):
             inertial = robot.link_map[link].inertial
             com = (robot.get_transform(link, "odom") @ inertial.origin)[:3, 3]
             np.testing.assert_allclose(com, _to_rep103(p_w), rtol=0, atol=TOL, err_msg=link)
@@ -162,7 +162,7 @@ def test_joint_limits_are_the_cylinders_end_stops(model):
 
 
 def test_pivot_track_follows_the_models_pivot_through_a_switch(model):
-    """q rebuilt from base-state fields equals the model's q, also after a phase switch."""
+    """The state rebuilt from base-state fields equals the model's q, also after a phase switch."""
     from tipover_core.phases import map_pivot
 
     track = description.PivotTrack(model)
