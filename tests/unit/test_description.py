@@ -181,3 +181,15 @@ def test_the_text_is_well_formed_urdf_with_the_joint_state_names(model):
     assert root.tag == "robot"
     names = {j.get("name") for j in root.iter("joint")}
     assert {"boom_joint", "stick_joint", *description.BASE_JOINTS} <= names
+
+
+def test_cli_describe_prints_the_scenarios_machine(capsys):
+    from tipover_core.scenarios import load_scenario
+    from tipover_predictor.cli import main
+
+    assert main(["describe", "--scenario", "pick_and_place", "--payload-kg", "1234.5"]) == 0
+    text = capsys.readouterr().out
+    expected = load_scenario("pick_and_place").model(None, payload_mass=1234.5)
+    assert text == description.urdf(expected)
+    payload = ET.fromstring(text).find("link[@name='payload_link']/inertial/mass")
+    assert float(payload.get("value")) == 1234.5

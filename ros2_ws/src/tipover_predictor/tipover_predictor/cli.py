@@ -8,6 +8,7 @@
     tipover predict [--ros-args ...]                     the predictor node alone
     tipover play-scenario [--ros-args ...]               the scenario player alone
     tipover simulate [SCENARIO] [--plot PNG]             a scenario offline, no DDS
+    tipover describe [--scenario NAME] [--machine YAML]  the machine's URDF on stdout
     tipover quality [--quick]                            prediction-quality benchmark
     tipover report / sweep                               paper report, parameter studies
     tipover record / play / evaluate / recover / info    rosbag2 (MCAP) tools
@@ -55,11 +56,32 @@ def _parser() -> argparse.ArgumentParser:
     from tipover_predictor.quality import add_quality_command
     from tipover_predictor.studies import add_study_commands
 
+    describe = commands.add_parser("describe", help="print the machine's URDF")
+    describe.add_argument("--scenario", help="bundled scenario name or YAML path (its machine)")
+    describe.add_argument("--machine", metavar="YAML", help="machine YAML (default: bundled)")
+    describe.add_argument("--payload-kg", type=float, help="payload mass [kg]")
+    describe.set_defaults(func=_describe)
     add_bag_commands(commands)
     add_offline_commands(commands)
     add_quality_command(commands)
     add_study_commands(commands)
     return parser
+
+
+def _describe(args: argparse.Namespace) -> int:
+    """Print the URDF of a scenario's or a machine file's machine (``tipover describe``)."""
+    from tipover_core.description import urdf
+    from tipover_core.model import LogLoaderModel
+    from tipover_core.scenarios import load_scenario
+
+    overrides = {} if args.payload_kg is None else {"payload_mass": args.payload_kg}
+    if args.scenario:
+        base = LogLoaderModel(args.machine) if args.machine else None
+        model = load_scenario(args.scenario).model(base, **overrides)
+    else:
+        model = LogLoaderModel(args.machine or None, **overrides)
+    sys.stdout.write(urdf(model))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
