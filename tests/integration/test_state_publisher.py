@@ -111,3 +111,42 @@ def test_frames_put_the_grapple_where_the_model_does(launch, probe):
     finally:
         probe.executor.remove_node(node)
         node.destroy_node()
+
+
+def test_tf_over_dds_puts_the_grapple_where_the_model_does(launch, probe):
+    """/tf and /tf_static themselves, where tf2_msgs is installed (a full ROS install)."""
+    tf2_msgs = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is not on PyPI")
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from tipover_msgs_sim.msg import BaseState
+    from tipover_ros import qos
+
+    tf = probe.record(tf2_msgs.TFMessage, "/tf", QoSProfile(depth=100))
+    joints = probe.record(JointState, "/joint_states", qos.STATE)
+    bases = probe.record(BaseState, "/base/state", qos.STATE)
+    launch.start("state_publisher", "tipover_sim.state_publisher", scenario=SCENARIO)
+    launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)
+    assert probe.spin_until(lambda: len(tf) >= 20, TIMEOUT_S), launch.logs()
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    static = probe.record(tf2_msgs.TFMessage, "/tf_static", latched)  # late: latched
+    assert probe.spin_until(lambda: static, 10.0), launch.logs()
+    model = LogLoaderModel()
+    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in joints}
+    base_by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in bases}
+    checked = 0
+    for _, msg in tf:
+        stamp = msg.transforms[0].header.stamp
+        key = (stamp.sec, stamp.nanosec)
+        if key not in by_stamp or key not in base_by_stamp:
+            continue
+        js, bs = by_stamp[key], base_by_stamp[key]
+        q = np.array([0.0, bs.rear_edge_height, -bs.pitch, *js.position])
+        pos = np.empty((4, 2))
+        body_positions(model.mp, q, 1, pos)
+        grapple = _pose_in_odom(list(msg.transforms) + list(static[0][1].transforms),
+                                description.GRAPPLE_FRAME)[:3, 3]  # fmt: skip
+        np.testing.assert_allclose(grapple, [pos[3, 0], 0.0, pos[3, 1]], rtol=0, atol=TOL)
+        checked += 1
+    assert checked >= 10
