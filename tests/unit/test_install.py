@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -72,6 +73,12 @@ def test_pip_installs_tipover_core_into_a_venv_without_ros(tmp_path: Path) -> No
     The dependencies come from the pip cache that scripts/setup.sh filled (the same pins,
     ``requirements-lock.txt``); the build uses the venv's own setuptools.
     """
+    # a copy: setuptools leaves a build tree beside the sources it installs
+    source = shutil.copytree(
+        SRC,
+        tmp_path / "tipover_core",
+        ignore=shutil.ignore_patterns("build", "__pycache__", "*.egg-info"),
+    )
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
     python = venv / "bin" / "python"
@@ -83,7 +90,7 @@ def test_pip_installs_tipover_core_into_a_venv_without_ros(tmp_path: Path) -> No
     # pip's own warnings about this machine's absent mirrors are not failures
     install = subprocess.run(
         [str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "--no-input", "-c", str(ROOT / "requirements-lock.txt"), str(SRC)],
+         "--no-input", "-c", str(ROOT / "requirements-lock.txt"), str(source)],
         env=env, capture_output=True, text=True, timeout=600, check=False,
     )  # fmt: skip
     assert install.returncode == 0, install.stderr[-3000:]

@@ -1,1 +1,0 @@
-"""Bundled data files (YAML): the machine, its hydraulics and the scenarios."""
