@@ -236,7 +236,7 @@ def test_valve_commands_out_of_order_are_rejected(model):
     with pytest.raises(StateError, match=r"valve command stamp: expected not before 0\.250000"):
         mon.on_valves(0.05, 0, 0.0)
     mon.on_valves(0.05, 1, 0.3)  # the other function keeps its own order
-    assert mon._valves[0][-1] == (0.25, 1.0)
+    assert mon.inputs.valves[0][-1] == (0.25, 1.0)
 
 
 def test_a_clock_that_starts_again_restarts_the_monitor(model):

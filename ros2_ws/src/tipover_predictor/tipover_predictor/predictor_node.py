@@ -1,12 +1,13 @@
 """Predictor node ``tipover_predictor``: joint states and base pitch in, margins and alerts out.
 
 Subscribes ``/joint_states``, the base pitch from ``/base/imu`` or ``/base/state``
-(``pitch_source``: ``imu`` | ``base_state``) and ``/valves/boom``, ``/valves/stick``. Each
-joint state whose stamp crosses the next point of a ``1/rate_hz`` grid runs one cycle of
-``tipover_core.monitor.Monitor`` at that stamp (so an offline replay of a bag computes the same
-cycles), and a timer on the node clock (simulated with ``use_sim_time``) runs STALE cycles
-while joint states stop, or while the clock is behind them (it went back). The node clock is
-also the monitor's arrival clock: an input stamped far ahead of it is rejected. It publishes
+(``pitch_source``: ``imu`` | ``base_state``, :mod:`tipover_predictor.pitch_sources`) and
+``/valves/boom``, ``/valves/stick``, and hands them to a ``tipover_core.loop.PredictorLoop``,
+which decides the cycles (the same loop the offline evaluation of a bag drives): each joint
+state whose stamp crosses the next point of a ``1/rate_hz`` grid runs one cycle at that stamp,
+and a timer on the node clock (simulated with ``use_sim_time``) runs STALE cycles while joint
+states stop, or while the clock is behind them (it went back). The node clock is also the
+monitor's arrival clock: an input stamped far ahead of it is rejected. It publishes
 ``/tipover/margin`` (StabilityMargin, stamped with the joint state it answers),
 ``/tipover/alert`` (TipoverAlert, latched: on every level change and every
 ``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
@@ -14,48 +15,32 @@ also the monitor's arrival clock: an input stamped far ahead of it is rejected. 
 subscribers (default 0: at once; see :mod:`tipover_ros.subscriber_gate`), so that a recorder
 holds its answers from the first.
 
+Parameters: ``tipover_core.monitor_params`` (table: ``docs/parameters.md``).
 Run: ``python -m tipover_predictor.predictor_node --ros-args -p horizon_s:=3.0``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import sys
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import JointState
 
-from tipover_core.alerts import AlertThresholds
 from tipover_core.errors import StateError
+from tipover_core.loop import Cycle, PredictorLoop
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
-from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert, ValveCommand
-from tipover_predictor import messages
+from tipover_core.monitor_config import MONITOR_KEYS
+from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert, ValveCommand
+from tipover_predictor import messages, parameters
+from tipover_predictor.pitch_sources import PITCH_SOURCES
 from tipover_ros import convert, qos
-from tipover_ros.node_support import POSITIVE, declare, require, run_node, subscribe_valves
+from tipover_ros.node_support import run_node, subscribe_valves
 from tipover_ros.subscriber_gate import SubscriberGate
-
-_CONFIG = {  # MonitorConfig key: (default, description)
-    "horizon_s": (3.0, "prediction horizon [s]"),
-    "rate_hz": (50.0, "prediction cycle rate [Hz]"),
-    "stale_s": (0.2, "input age that gives STALE [s]"),
-    "deadman_s": (0.2, "valve command age that counts as neutral [s]"),
-    "payload_kg": (-1.0, "payload [kg]; negative or NaN: estimated online"),
-    "rollout_max_step_s": (0.1, "longest rollout integration step [s]"),
-    "rollout_rtol": (1e-6, "relative error tolerance of the rollout integration [1]"),
-    "band_every": (3, "cycles between two hypothesis rollouts"),
-    "payload_band": (0.05, "half-width of the payload hypotheses around a given payload [1]"),
-    "suspension_band": (0.3, "relative stiffness and damping drop of the soft hypothesis [1]"),
-}
-_FRACTION = (lambda v: 0.0 <= v < 1.0, "a fraction in [0, 1)")
-_PITCH = {
-    "imu": (Imu, "/base/imu", convert.pitch_from_imu),
-    "base_state": (BaseState, "/base/state", convert.pitch_from_base_state),
-}
 
 
 class PredictorNode(Node):
@@ -64,30 +49,14 @@ class PredictorNode(Node):
     def __init__(self, **kwargs) -> None:
         """Build the monitor from the parameters and wire the topics; ``kwargs`` go to ``Node``."""
         super().__init__("tipover_predictor", **kwargs)
-        self.add_on_set_parameters_callback(
-            require(
-                {
-                    **{k: POSITIVE for k in _CONFIG if not k.endswith(("_kg", "_band"))},
-                    **{k: _FRACTION for k in _CONFIG if k.endswith("_band")},
-                    "alert_heartbeat_s": POSITIVE,
-                    "pitch_source": (lambda v: v in _PITCH, f"one of {sorted(_PITCH)}"),
-                }
-            )
-        )
-        cfg = {k: declare(self, k, d, doc) for k, (d, doc) in _CONFIG.items()}
-        cfg["thresholds"] = {
-            f.name: declare(self, f"thresholds.{f.name}", f.default, "see tipover_core.alerts")
-            for f in dataclasses.fields(AlertThresholds)
-        }
-        model = LogLoaderModel(
-            declare(self, "machine_yaml", "", "machine YAML, empty: bundled") or None
-        )
-        self.monitor = Monitor(model, MonitorConfig.from_dict(cfg))
-        """The core monitor this node feeds (public for tests and composition)."""
-        self.monitor.warm_up()  # compile or load the kernels before the first message
-        self._heartbeat = declare(self, "alert_heartbeat_s", 1.0, "alert republish period [s]")
-        self._pitch_type, self._pitch_topic, self._pitch_fields = _PITCH[
-            declare(self, "pitch_source", "imu", "imu | base_state")
+        params = parameters.declare_all(self)
+        model = LogLoaderModel(params["machine_yaml"] or None)
+        monitor = Monitor(model, MonitorConfig.from_dict({k: params[k] for k in MONITOR_KEYS}))
+        monitor.warm_up()  # compile or load the kernels before the first message
+        self.loop = PredictorLoop(monitor, params["alert_heartbeat_s"], on_reject=self._reject)
+        """The predictor loop this node feeds (public for tests and composition)."""
+        self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
+            params["pitch_source"]
         ]
         self._pub_margin = self.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
         self._pub_alert = self.create_publisher(TipoverAlert, "/tipover/alert", qos.ALERT)
@@ -100,11 +69,15 @@ class PredictorNode(Node):
         self._gate_timer = self.create_timer(0.02, self._open_inputs, clock=steady)
         self._open_inputs()
         self._last: MonitorOutput | None = None
-        self._last_alert = -math.inf  # node-clock time of the last alert [s]
-        self.create_timer(1.0 / self.monitor.config.rate, self._on_cycle)
+        self.create_timer(1.0 / monitor.config.rate, self._on_cycle)
         self.create_timer(1.0, self._on_diagnostics)
 
-    def _reject(self, err: StateError) -> None:
+    @property
+    def monitor(self) -> Monitor:
+        """The core monitor the loop drives."""
+        return self.loop.monitor
+
+    def _reject(self, source: str, err: StateError) -> None:
         self.get_logger().warning(f"bad input: {err}", throttle_duration_sec=1.0)
 
     def _received(self) -> float | None:
@@ -114,28 +87,16 @@ class PredictorNode(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         fields = convert.joint_state_fields(msg)
-        try:
-            self.monitor.on_joint_state(*fields, received=self._received())
-        except StateError as err:
-            self._reject(err)
-            return
-        # cycles follow the joint-state stamps (a grid of 1/rate_hz), so an offline replay
-        # of the same messages computes the same cycles
-        if self.monitor.cycle_due(fields[0]):
-            self._cycle(fields[0])
+        self._publish(self.loop.on_joint_state(*fields, received=self._received()))
 
-    def _on_pitch(self, msg: Imu | BaseState) -> None:
+    def _on_pitch(self, msg: Any) -> None:
         received = self._received()
         try:
             fields = self._pitch_fields(msg)
         except StateError as err:  # an IMU without a usable orientation
-            self.monitor.reject_input(err, received)
-            self._reject(err)
+            self.loop.reject("pitch", err, received)
             return
-        try:
-            self.monitor.on_pitch(*fields, received=received)
-        except StateError as err:
-            self._reject(err)
+        self.loop.on_pitch(*fields, received=received)
 
     def _open_inputs(self) -> None:
         """Subscribe to the inputs once the gate opens."""
@@ -150,37 +111,31 @@ class PredictorNode(Node):
         subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
-        try:
-            received = self._received()
-            stamp = convert.stamp_or_arrival(msg.header.stamp, received)
-            self.monitor.on_valves(stamp, function, msg.spool, received=received)
-            deadman = self.monitor.config.deadman
-            if received is not None and received - stamp > deadman:
-                # the machine's deadman counts from arrival, this node's from the stamp
-                self.get_logger().warning(
-                    f"valve command stamped {received - stamp:.3f} s before it arrived "
-                    f"(deadman {deadman:.3f} s): counted as neutral; is its clock behind?",
-                    throttle_duration_sec=5.0,
-                )
-        except StateError as err:
-            self._reject(err)
+        received = self._received()
+        stamp = convert.stamp_or_arrival(msg.header.stamp, received)
+        taken = self.loop.on_valves(stamp, function, msg.spool, received=received)
+        deadman = self.monitor.config.deadman
+        if taken and received is not None and received - stamp > deadman:
+            # the machine's deadman counts from arrival, this node's from the stamp
+            self.get_logger().warning(
+                f"valve command stamped {received - stamp:.3f} s before it arrived "
+                f"(deadman {deadman:.3f} s): counted as neutral; is its clock behind?",
+                throttle_duration_sec=5.0,
+            )
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cycle(self) -> None:
         """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
-        now = self._now()
-        if abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale:
-            self._cycle(now)
+        self._publish(self.loop.on_clock(self._now()))
 
-    def _cycle(self, now: float) -> None:
-        out = self.monitor.step(now)
-        self._pub_margin.publish(messages.stability_margin(out, now))
-        if out.changed or now - self._last_alert >= self._heartbeat:
-            self._pub_alert.publish(messages.tipover_alert(out, now))
-            self._last_alert = now
-        self._last = out
+    def _publish(self, cycles: list[Cycle]) -> None:
+        for c in cycles:
+            self._pub_margin.publish(messages.stability_margin(c.out, c.time))
+            if c.alert:
+                self._pub_alert.publish(messages.tipover_alert(c.out, c.time))
+            self._last = c.out
 
     def _on_diagnostics(self) -> None:
         if self._last is not None:

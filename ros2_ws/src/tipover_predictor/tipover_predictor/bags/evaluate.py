@@ -39,7 +39,6 @@ import logging
 import math
 from collections import Counter, deque
 from collections.abc import Callable, Iterator, Mapping
-from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,12 +46,13 @@ from typing import Any
 
 import yaml
 
-from tipover_core import yaml_io
+from tipover_core import loop, yaml_io
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
-from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
-from tipover_core.predict import BranchResult, Rollout
+from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
+from tipover_core.monitor_config import MONITOR_KEYS
+from tipover_core.monitor_params import PARAMETERS
 from tipover_predictor import messages
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
@@ -69,32 +69,15 @@ from tipover_predictor.bags.topics import (
 )
 from tipover_predictor.bags.types import from_ros, project_typestore
 from tipover_predictor.bags.writer import BagWriter
+from tipover_predictor.pitch_sources import PITCH_SOURCES
 from tipover_ros import convert
 
 log = logging.getLogger(__name__)
 
-PITCH_SOURCES: dict[str, tuple[str, Callable[[Any], tuple[float, float, float]]]] = {
-    "imu": (IMU_TOPIC, convert.pitch_from_imu),
-    "base_state": (BASE_TOPIC, convert.pitch_from_base_state),
-}
-"""``pitch_source`` -> (topic, message -> (stamp [s], q3 [rad], q̇3 [rad/s]))."""
-
-_MONITOR_KEYS = (
-    "horizon_s",
-    "rate_hz",
-    "stale_s",
-    "deadman_s",
-    "payload_kg",
-    "rollout_max_step_s",
-    "rollout_rtol",
-    "band_every",
-    "payload_band",
-    "suspension_band",
-    "thresholds",
-    "joint_names",
-)
-_NODE_KEYS = ("machine_yaml", "pitch_source", "alert_heartbeat_s", "min_subscribers", "wait_s")
-"""The predictor node's other parameters (the last two only gate its inputs: none offline)."""
+_NODE_KEYS = tuple(p.key for p in PARAMETERS if p.group == "node")
+"""The predictor node's own parameters (``min_subscribers`` and ``wait_s`` only gate its
+inputs: nothing to do offline)."""
+_NODE_DEFAULTS = {p.key: p.default for p in PARAMETERS if p.group == "node"}
 _MARGIN_FIELDS = [
     f
     for f in project_typestore().fielddefs["tipover_msgs_sim/msg/StabilityMargin"][1]
@@ -114,9 +97,9 @@ class Settings:
     """
 
     monitor: MonitorConfig = field(default_factory=MonitorConfig)
-    machine_yaml: str = ""
+    machine_yaml: str = _NODE_DEFAULTS["machine_yaml"]
     pitch_source: str = "auto"
-    alert_heartbeat_s: float = 1.0
+    alert_heartbeat_s: float = _NODE_DEFAULTS["alert_heartbeat_s"]
 
     @classmethod
     def from_params_file(cls, path: str | Path, pitch_source: str | None = None) -> Settings:
@@ -137,18 +120,18 @@ class Settings:
         params = node.get("ros__parameters") if isinstance(node, dict) else None
         if not isinstance(params, dict):
             raise ModelError(f"{path}: not a predictor parameter file ({shape})")
-        unknown = sorted(set(params) - set(_MONITOR_KEYS) - set(_NODE_KEYS))
+        unknown = sorted(set(params) - set(MONITOR_KEYS) - set(_NODE_KEYS))
         if unknown:
             raise ModelError(f"{path}: unknown parameters {unknown} (known: "
-                             f"{', '.join(sorted(_MONITOR_KEYS + _NODE_KEYS))})")  # fmt: skip
+                             f"{', '.join(sorted(MONITOR_KEYS + _NODE_KEYS))})")  # fmt: skip
         try:
-            monitor = MonitorConfig.from_dict({k: params[k] for k in _MONITOR_KEYS if k in params})
-            heartbeat = float(params.get("alert_heartbeat_s", 1.0))
+            monitor = MonitorConfig.from_dict({k: params[k] for k in MONITOR_KEYS if k in params})
+            heartbeat = float(params.get("alert_heartbeat_s", _NODE_DEFAULTS["alert_heartbeat_s"]))
         except (ValueError, TypeError) as err:  # ModelError is a ValueError too
             raise ModelError(f"{path}: {err}") from None
         return cls(
             monitor,
-            str(params.get("machine_yaml", "")),
+            str(params.get("machine_yaml", _NODE_DEFAULTS["machine_yaml"])),
             pitch_source or str(params.get("pitch_source", "auto")),
             heartbeat,
         )
@@ -182,9 +165,6 @@ INPUT_MODES = ("stamps", "recorded")
 _STAMP_SLACK_NS = 1_000
 """A recorded input stamp went through float seconds (sub-microsecond rounding at epoch times);
 messages are far more than this apart."""
-
-_Planned = tuple[int, float, CyclePlan]
-"""A cycle waiting for its rollouts: log time [ns], cycle time [s], its plan."""
 
 RecordedInputs = Mapping[int, tuple[int, int, int, int]]
 """Cycle stamp [ns] -> the newest pitch, boom and stick valve stamps the live node had, and
@@ -242,13 +222,12 @@ class Cycle:
     alert: bool
 
 
-def _jobs(batch: list[_Planned]) -> list[Rollout]:
-    """The rollouts of a batch of planned cycles, in order."""
-    return [r for _, _, plan in batch for r in plan.rollouts]
-
-
 class OfflinePredictor:
-    """The predictor node's logic on messages handed to it in order (no ROS, no DDS).
+    """The predictor node's loop on messages handed to it in order (no ROS, no DDS).
+
+    It drives the same :class:`~tipover_core.loop.PredictorLoop` as the node; what differs is
+    the clock: there is no timer and no arrival clock offline, so the loop's STALE ticks follow
+    the monitor's own clock (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`).
 
     Args:
         settings: the predictor's settings (``pitch_source`` must be resolved: imu|base_state).
@@ -269,18 +248,18 @@ class OfflinePredictor:
                 f"got {settings.pitch_source!r}"
             )
         self.settings = settings
-        self.pitch_topic, self._pitch_of = PITCH_SOURCES[settings.pitch_source]
-        self.monitor = Monitor(LogLoaderModel(settings.machine_yaml or None), settings.monitor)
+        self.pitch_topic, _, self._pitch_of = PITCH_SOURCES[settings.pitch_source]
+        monitor = Monitor(LogLoaderModel(settings.machine_yaml or None), settings.monitor)
+        self.loop = loop.PredictorLoop(
+            monitor,
+            settings.alert_heartbeat_s,
+            on_reject=self._rejected,
+            batch=batch,
+            before_cycle=self._before_cycle if recorded is not None else None,
+        )
+        """The predictor loop, the node's."""
         self.skipped: Counter[str] = Counter()  # topic -> messages rejected
         self.first_reason: dict[str, str] = {}
-        self._period = 1.0 / settings.monitor.rate
-        self._next_tick = -math.inf
-        self._last_alert = -math.inf
-        self._batch = max(1, batch)
-        self._pending: list[_Planned] = []
-        # the batch whose rollouts run in the background, and the thread that runs them
-        self._running: tuple[list[_Planned], Future] | None = None
-        self._pool: ThreadPoolExecutor | None = None
         self._recorded = recorded
         self._recorded_stamps = sorted(recorded or ())
         self._held: dict[str, deque[tuple[int, int, Any]]] = {t: deque() for t in self.topics[1:]}
@@ -295,6 +274,12 @@ class OfflinePredictor:
         self.joints_missing: float | None = None
         """When the bag starts after the node's first joint state: by how much [s]."""
         self._took_joint = False  # with recorded inputs: a joint state was taken
+        self._joint_refused = False  # the loop refused the joint state being fed
+
+    @property
+    def monitor(self) -> Monitor:
+        """The monitor the loop drives."""
+        return self.loop.monitor
 
     @property
     def topics(self) -> tuple[str, ...]:
@@ -305,48 +290,22 @@ class OfflinePredictor:
         self.skipped[topic] += 1
         self.first_reason.setdefault(topic, str(err))
 
-    def _cycle(self, log_ns: int, t: float, stamp: float | None) -> list[Cycle]:
-        self._pending.append((log_ns, t, self.monitor.plan(t if stamp is None else stamp)))
-        if len(self._pending) < self._batch:
-            return []
-        if self._batch == 1:
-            return self.flush()
-        done = self._collect()
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rollouts")
-        batch, self._pending = self._pending, []
-        self._running = (batch, self._pool.submit(self.monitor.predictor.rollouts, _jobs(batch)))
-        return done
+    def _rejected(self, source: str, err: StateError) -> None:
+        """The loop's ``on_reject``: counted per topic."""
+        topics = {"joint_state": JOINT_TOPIC, "pitch": self.pitch_topic,
+                  "boom": VALVE_TOPICS[0], "stick": VALVE_TOPICS[1]}  # fmt: skip
+        self._reject(topics[source], err)
+        self._joint_refused = source == "joint_state"
 
-    def _collect(self) -> list[Cycle]:
-        """The batch running in the background, finished (waits for its rollouts)."""
-        if self._running is None:
-            return []
-        batch, future = self._running
-        self._running = None
-        return self._finish(batch, future.result())
+    @staticmethod
+    def _cycles(done: list[loop.Cycle]) -> list[Cycle]:
+        # cycle_time is wall time, which no run reproduces
+        return [Cycle(c.tag, c.time, dataclasses.replace(c.out, cycle_time=0.0), c.alert)
+                for c in done]  # fmt: skip
 
     def flush(self) -> list[Cycle]:
         """Run the rollouts of every planned cycle and return those cycles, in order."""
-        cycles = self._collect()
-        if self._pool is not None:
-            self._pool.shutdown()
-            self._pool = None
-        batch, self._pending = self._pending, []
-        return cycles + self._finish(batch, self.monitor.predictor.rollouts(_jobs(batch)))
-
-    def _finish(self, batch: list[_Planned], results: list[BranchResult]) -> list[Cycle]:
-        cycles, k = [], 0
-        for log_ns, t, plan in batch:
-            n = len(plan.rollouts)
-            out = self.monitor.finish(plan, results[k : k + n])
-            k += n
-            out = dataclasses.replace(out, cycle_time=0.0)  # wall time is not reproducible
-            alert = out.changed or t - self._last_alert >= self.settings.alert_heartbeat_s
-            if alert:
-                self._last_alert = t
-            cycles.append(Cycle(log_ns, t, out, alert))
-        return cycles
+        return self._cycles(self.loop.flush())
 
     def preload(self, topic: str, log_ns: int, msg: Any) -> None:
         """Hold a pitch or valve message back for the cycles that had it (``recorded``)."""
@@ -386,58 +345,59 @@ class OfflinePredictor:
         return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits[:3], strict=False))
 
     def _take(self, topic: str, msg: Any) -> None:
-        m = self.monitor
-        try:
-            if topic == self.pitch_topic:
-                try:
-                    stamp, q3, q3_rate = self._pitch_of(msg)
-                except StateError as err:  # an IMU without a usable orientation
-                    m.reject_input(err)
-                    raise
-                m.on_pitch(stamp, q3, q3_rate)
-            else:
-                # an unset stamp counts from its arrival, as in the node: the monitor's clock
-                arrival = m.clock if math.isfinite(m.clock) else None
-                stamp = convert.stamp_or_arrival(msg.header.stamp, arrival)
-                m.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
-        except StateError as err:
-            self._reject(topic, err)
+        """Hand a pitch or valve message to the loop, as the node's subscriptions do."""
+        if topic == self.pitch_topic:
+            try:
+                fields = self._pitch_of(msg)
+            except StateError as err:  # an IMU without a usable orientation
+                self.loop.reject("pitch", err)
+                return
+            self.loop.on_pitch(*fields)
+            return
+        # an unset stamp counts from its arrival, as in the node: the monitor's clock
+        clock = self.monitor.clock
+        stamp = convert.stamp_or_arrival(msg.header.stamp, clock if math.isfinite(clock) else None)
+        self.loop.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
 
     def feed(self, topic: str, log_ns: int, msg: Any) -> list[Cycle]:
         """Hand over one message; returns the cycles finished by it.
 
         With ``batch`` 1: those it triggers, 0, 1, or timer cycles.
         """
-        m = self.monitor
         if topic != JOINT_TOPIC:
             self._take(topic, msg)
-            return self._timer(log_ns)
+            return self._cycles(self.loop.on_input_clock(log_ns))
         if self._first_joint_ns and not self._node_had(msg):
             return []
         try:
             fields = convert.joint_state_fields(msg)
-            m.on_joint_state(*fields)
         except StateError as err:
             self._reject(topic, err)
-            return self._timer(log_ns)
-        if not m.cycle_due(fields[0]):
-            return []
-        if self._recorded is not None:
-            # the live node's view where it answered this stamp, else the bag's up to here
-            # (bounded by the node's next view); keyed like the node's margin header: the
-            # joint stamp through float seconds (which can move it by a few hundred ns at
-            # epoch times)
-            key = convert.stamp_to_ns(convert.s_to_stamp(fields[0]))
-            limits = self._recorded.get(key)
-            self._release(limits, log_ns, key)
-            stamps = self._recorded_stamps
-            if limits is None and stamps and stamps[0] < key < stamps[-1]:
-                self.unanswered.append(fields[0])
-            if limits is not None:
-                self.replayed += 1
-                if not self._complete(limits):
-                    self.incomplete.append(fields[0])
-        return self._cycle(log_ns, fields[0], fields[0])
+            return self._cycles(self.loop.on_input_clock(log_ns))
+        self._joint_refused = False
+        done = self.loop.on_joint_state(*fields, tag=log_ns)
+        if self._joint_refused:  # the node's timer keeps ticking meanwhile
+            done = self.loop.on_input_clock(log_ns)
+        return self._cycles(done)
+
+    def _before_cycle(self, stamp: float, log_ns: int) -> None:
+        """With recorded inputs: hand over the inputs the live node had at this cycle.
+
+        Where it answered this stamp, its view; else the bag's up to here (bounded by the
+        node's next view). Keyed like the node's margin header: the joint stamp through float
+        seconds (which can move it by a few hundred ns at epoch times).
+        """
+        assert self._recorded is not None
+        key = convert.stamp_to_ns(convert.s_to_stamp(stamp))
+        limits = self._recorded.get(key)
+        self._release(limits, log_ns, key)
+        stamps = self._recorded_stamps
+        if limits is None and stamps and stamps[0] < key < stamps[-1]:
+            self.unanswered.append(stamp)
+        if limits is not None:
+            self.replayed += 1
+            if not self._complete(limits):
+                self.incomplete.append(stamp)
 
     def _node_had(self, msg: Any) -> bool:
         """With recorded inputs: whether to take this joint state (the node had it).
@@ -453,15 +413,6 @@ class OfflinePredictor:
         self._took_joint = True
         return True
 
-    def _timer(self, log_ns: int) -> list[Cycle]:
-        """The node's timer: STALE cycles while the joint states have stopped."""
-        now = self.monitor.clock
-        m = self.monitor
-        if now - m.last_joint_stamp > self.settings.monitor.stale and now >= self._next_tick:
-            self._next_tick = now + self._period
-            return self._cycle(log_ns, now, None)
-        return []
-
 
 def resolve_pitch_source(reader: BagReader, requested: str) -> str:
     """``imu`` or ``base_state`` for this bag (``auto``: imu if present, else base_state).
@@ -470,7 +421,7 @@ def resolve_pitch_source(reader: BagReader, requested: str) -> str:
         BagError: the requested (or any) pitch topic is missing.
     """
     if requested != "auto":
-        topic = PITCH_SOURCES[requested][0] if requested in PITCH_SOURCES else "?"
+        topic = PITCH_SOURCES[requested].topic if requested in PITCH_SOURCES else "?"
         if topic not in reader.topics:
             raise BagError(
                 reader.path,
@@ -478,7 +429,7 @@ def resolve_pitch_source(reader: BagReader, requested: str) -> str:
                 f"does not have (topics: {', '.join(sorted(reader.topics))})",
             )
         return requested
-    for name, (topic, _) in PITCH_SOURCES.items():
+    for name, (topic, *_) in PITCH_SOURCES.items():
         if topic not in reader.topics:
             continue
         if topic not in reader.undecodable:
