@@ -16,6 +16,7 @@ from tipover_core import dopri
 from tipover_core.dopri import ATOL, MIN_STEP, dp5_attempt, dp5_dense, new_dp5_workspace
 from tipover_core.errors import ModelError
 from tipover_core.estimate import estimate_hydraulics
+from tipover_core.hypotheses import hypothesis_parameters
 from tipover_core.integrator import (
     CONTACT_COMPLIANT,
     DRIVE_VALVES,
@@ -26,6 +27,7 @@ from tipover_core.integrator import (
     new_workspace,
 )
 from tipover_core.monitor import Monitor, MonitorConfig
+from tipover_core.monitor_estimate import payload_in_use
 from tipover_core.params import MP
 from tipover_core.planar import body_masses, body_positions, body_state
 from tipover_core.predict import (
@@ -340,7 +342,8 @@ def test_the_hypotheses_bracket_the_nominal_machine_on_the_pessimistic_side(run)
     """
     scen, model, res = run
     cfg = MonitorConfig(payload=model.params.payload_mass)
-    mass, std, mps = Monitor(model, cfg)._parameters()
+    mass, std, half = payload_in_use(cfg, model, Monitor(model, cfg).payload)
+    mps = hypothesis_parameters(model.mp, mass, half, cfg.suspension_band)
     nom, heavy, light, soft = mps["nominal"], mps["heavy"], mps["light"], mps["soft"]
     assert (std, nom[MP.mpay]) == (0.0, mass)
     assert light[MP.mpay] < mass < heavy[MP.mpay]

@@ -142,7 +142,14 @@ PARAMETERS: tuple[Param, ...] = (
         "payload mass if known; negative or NaN: estimated online",
         field="payload",
     ),
-    Param("horizon_s", 3.0, "s", "prediction horizon", POSITIVE, field="horizon"),
+    Param(
+        "horizon_s",
+        3.0,
+        "s",
+        "prediction horizon: how far ahead each cycle rolls the machine forward",
+        POSITIVE,
+        field="horizon",
+    ),
     Param(
         "rate_hz",
         50.0,

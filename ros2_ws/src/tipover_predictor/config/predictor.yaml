@@ -6,7 +6,7 @@ tipover_predictor:
   ros__parameters:
     machine_yaml: ""          # machine YAML path; empty: the bundled paper machine
     payload_kg: -1.0          # [kg] payload mass if known; negative or NaN: estimated online
-    horizon_s: 3.0            # [s] prediction horizon
+    horizon_s: 3.0            # [s] prediction horizon: how far ahead each cycle rolls the machine forward
     rate_hz: 50.0             # [Hz] prediction cycle rate (the /tipover/margin rate)
     stale_s: 0.2              # [s] a joint state or base pitch older than this gives STALE
     deadman_s: 0.2            # [s] a valve command older than this counts as neutral
