@@ -1,19 +1,18 @@
 """``tipover evaluate``: the predictor re-run over a bag without DDS, as fast as it goes.
 
-:class:`OfflinePredictor` does what the predictor node does, fed with the bag's messages in
-their recorded (log-time) order instead of subscriptions: each joint state goes to
-``Monitor.on_joint_state`` and, when ``Monitor.cycle_due`` says so, starts a cycle
-``step(stamp)``; base pitch (``/base/imu`` or ``/base/state``) and valve commands go to
-``on_pitch`` and ``on_valves``; and, like the node's timer, a STALE cycle is run every cycle
-period while the joint states have stopped for longer than ``stale_s`` (the clock being the
-newest input stamp the monitor accepted, :attr:`~tipover_core.monitor.Monitor.clock`, which is
-also its arrival clock: no bag time stands for the node's). Alerts are emitted on level changes
-and every ``alert_heartbeat_s``. The same bag and settings always give the same outputs
-(``cycle_time``, the wall-clock compute time, is written as 0). Cycles are planned in order and
-their rollouts run in batches spread over the cores (``batch``), which changes no bit of them:
-a cycle's rollouts depend only on its plan. A batch's rollouts run in a background thread (the
-compiled kernels release the GIL) while the next batch is read and planned, and are finished in
-order when it is full.
+:class:`OfflinePredictor` drives the predictor node's loop
+(:class:`tipover_core.loop.PredictorLoop`: which joint states start a cycle, when STALE cycles
+run, when alerts go out) with the bag's messages in their recorded (log-time) order instead of subscriptions: joint states, base pitch
+(``/base/imu`` or ``/base/state``, :mod:`tipover_predictor.pitch_sources`) and valve commands.
+There is no timer and no arrival clock offline: the clock is the newest input stamp the monitor
+accepted (:attr:`~tipover_core.monitor.Monitor.clock`), which ticks the loop's STALE cycles
+(at most one per cycle period, after each input that starts no cycle) and stands for the
+node's arrival clock. The same bag and settings always give the same outputs (``cycle_time``,
+the wall-clock compute time, is written as 0). Cycles are planned in order and their rollouts
+run in batches (``batch``, a feature of the loop), which changes no bit of them: a cycle's
+rollouts depend only on its plan. A batch's rollouts run in a background thread (the compiled
+kernels release the GIL) while the next batch is read and planned, and are finished in order
+when it is full.
 
 Which inputs a cycle sees: with ``inputs="stamps"`` (the default), every pitch sample and valve
 command logged before the joint state that starts the cycle. A live node may have had fewer
