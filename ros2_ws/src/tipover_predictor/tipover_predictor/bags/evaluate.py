@@ -2,8 +2,9 @@
 
 :class:`OfflinePredictor` drives the predictor node's loop
 (:class:`tipover_core.loop.PredictorLoop`: which joint states start a cycle, when STALE cycles
-run, when alerts go out) with the bag's messages in their recorded (log-time) order instead of subscriptions: joint states, base pitch
-(``/base/imu`` or ``/base/state``, :mod:`tipover_predictor.pitch_sources`) and valve commands.
+run, when alerts go out) with the bag's messages in their recorded (log-time) order instead
+of subscriptions: joint states, base pitch (``/base/imu`` or ``/base/state``,
+:mod:`tipover_predictor.pitch_sources`) and valve commands.
 There is no timer and no arrival clock offline: the clock is the newest input stamp the monitor
 accepted (:attr:`~tipover_core.monitor.Monitor.clock`), which ticks the loop's STALE cycles
 (at most one per cycle period, after each input that starts no cycle) and stands for the
