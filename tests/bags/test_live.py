@@ -130,7 +130,7 @@ def test_offline_cycles_and_present_measures_equal_live(run):
     """Same stamps, and the same present measures wherever the same base pitch was used.
 
     The monitor takes the latest pitch sample stamped at least 1 ms before the joint state
-    (``Monitor._pitch_at``); under load the node's executor can still run a joint state's
+    (``MonitorInputs.pitch_at``); under load the node's executor can still run a joint state's
     callback before that of an IMU sample received earlier, and the cycle then uses an older
     sample than the recorded order gives. The margin message carries the pitch it used, so
     such cycles are recognised (the pitch differs); they must stay rare.
@@ -151,7 +151,7 @@ def test_offline_cycles_and_present_measures_equal_live(run):
 def test_offline_alert_levels_equal_live(run):
     """With inputs chosen by stamp, the alert levels agree in nearly every cycle.
 
-    Valve commands are chosen by stamp (``Monitor._hold_commands``) and hypotheses take turns
+    Valve commands are chosen by stamp (``MonitorInputs.hold_commands``) and hypotheses take turns
     by the stamp grid, but a valve command stamped by the player's clock can reach the node
     after a joint state it precedes in the recorded order (and under load the node's executor
     reorders callbacks), so some predictions differ; the hysteresis keeps the levels from
