@@ -15,9 +15,6 @@ from __future__ import annotations
 
 import argparse
 
-EXECUTORS = ("process", "dask", "serial")
-"""Ways to run a sweep's cases (see :func:`tipover_predictor.studies.sweep.run_cases`)."""
-
 
 def add_study_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``report`` and ``sweep`` to a CLI's subparsers (each sets ``func``)."""
@@ -26,4 +23,4 @@ def add_study_commands(subparsers: argparse._SubParsersAction) -> None:
     add(subparsers)
 
 
-__all__ = ["EXECUTORS", "add_study_commands"]
+__all__ = ["add_study_commands"]

@@ -1,9 +1,10 @@
 """On-disk cache of evaluated cases, keyed by the case's parameters and the code version.
 
-The *code version* is a hash of every source and data file of ``tipover_core`` and of the
-study modules that compute a case's numbers (:mod:`~tipover_predictor.studies.cases`,
-:mod:`~tipover_predictor.studies.metrics`): editing the physics or the measures invalidates
-every cached result, editing the report's layout or figures does not.
+The *code version* (:func:`~tipover_predictor.studies.cases.code_version`) is a hash of every
+source and data file of ``tipover_core`` and of the study modules that compute a case's numbers
+(:mod:`~tipover_predictor.studies.cases`, :mod:`~tipover_predictor.studies.metrics`): editing
+the physics or the measures invalidates every cached result, editing the report's layout or
+figures does not.
 
 One file per case, ``<key>.npz`` (numpy arrays and a JSON header, loaded without pickle),
 written atomically (temporary file, then rename), so an interrupted sweep resumes from the
@@ -12,7 +13,6 @@ cases it finished and a half-written file is never read.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import os
@@ -22,12 +22,7 @@ from typing import Any
 
 import numpy as np
 
-import tipover_core
-from tipover_predictor.studies import cases as _cases
-from tipover_predictor.studies import metrics as _metrics
-from tipover_predictor.studies.cases import Case
-
-_SOURCE_SUFFIXES = (".py", ".yaml", ".yml")
+from tipover_predictor.studies.cases import Case, code_version
 
 
 def default_cache_dir() -> Path:
@@ -36,27 +31,6 @@ def default_cache_dir() -> Path:
         return Path(os.environ["TIPOVER_CACHE_DIR"])
     root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     return root / "tipover" / "studies"
-
-
-def _source_files() -> list[Path]:
-    core = Path(tipover_core.__file__).parent
-    files = [
-        p for p in core.rglob("*") if p.suffix in _SOURCE_SUFFIXES and "__pycache__" not in p.parts
-    ]
-    files += [Path(_cases.__file__), Path(_metrics.__file__)]
-    return sorted(files)
-
-
-@functools.cache
-def code_version() -> str:
-    """Hash of the code that computes a case's results (16 hex digits)."""
-    h = hashlib.sha256()
-    core = Path(tipover_core.__file__).parent
-    for path in _source_files():
-        name = path.relative_to(core) if path.is_relative_to(core) else path.name
-        h.update(str(name).encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()[:16]
 
 
 def case_key(case: Case, version: str) -> str:

@@ -21,12 +21,16 @@ Tasks:
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+import tipover_core
 from tipover_core.capacity import link_points, pose_at_reach, static_tipping_load, tip_angle
 from tipover_core.evaluate import monitor_simulation, summarize
 from tipover_core.model import LogLoaderModel
@@ -183,6 +187,30 @@ def _series(model: LogLoaderModel, result: SimResult) -> dict[str, np.ndarray]:
     return out
 
 
+_SOURCE_SUFFIXES = (".py", ".yaml", ".yml")
+
+
+def _source_files() -> list[Path]:
+    core = Path(tipover_core.__file__).parent
+    files = [
+        p for p in core.rglob("*") if p.suffix in _SOURCE_SUFFIXES and "__pycache__" not in p.parts
+    ]
+    files += [Path(__file__), Path(metrics.__file__)]
+    return sorted(files)
+
+
+@functools.cache
+def code_version() -> str:
+    """Hash of the code that computes a case's results (16 hex digits)."""
+    h = hashlib.sha256()
+    core = Path(tipover_core.__file__).parent
+    for path in _source_files():
+        name = path.relative_to(core) if path.is_relative_to(core) else path.name
+        h.update(str(name).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def evaluate_case(case: Case) -> dict[str, Any]:
     """Run ``case`` and measure it.
 
@@ -191,8 +219,6 @@ def evaluate_case(case: Case) -> dict[str, Any]:
         scalars are those of :mod:`tipover_predictor.studies.metrics` (rotations in deg,
         times in s, masses in kg, friction ratios in 1), the series only if ``case.series``.
     """
-    from tipover_predictor.studies.cache import code_version  # cache imports this module
-
     valves = None
     if case.task == DUMP_TASK:
         model = _model(case, None)

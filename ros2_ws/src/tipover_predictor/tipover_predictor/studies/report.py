@@ -26,6 +26,7 @@ from tipover_core.scenarios import load_scenario
 from tipover_predictor.studies import claims, figures, paper
 from tipover_predictor.studies.cache import ResultCache, code_version
 from tipover_predictor.studies.cases import DUMP_HEIGHT, DUMP_TIMES, Case
+from tipover_predictor.studies.options import add_report_options, result_cache
 from tipover_predictor.studies.stability_map import (
     FULL_GRID,
     QUICK_GRID,
@@ -503,10 +504,27 @@ def markdown(out: Path, grid: MapGrid, quick: bool) -> str:
     return "\n".join(parts)
 
 
+def run_report(args: argparse.Namespace) -> int:
+    """Handler of ``tipover report``."""
+    out = build_report(
+        args.out,
+        quick=args.quick,
+        cache=result_cache(args),
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    s = out.sweep
+    print(
+        f"report: {len(s.results)} cases ({s.computed} computed, {s.reused} from the cache) "
+        f"in {s.seconds:.1f} s; wrote {len(out.files)} files to {args.out}"
+    )
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m tipover_predictor.studies.report``."""
-    from tipover_predictor.studies.cli import add_report_options, run_report
-
     parser = argparse.ArgumentParser(
         prog="python -m tipover_predictor.studies.report", description=__doc__.splitlines()[0]
     )

@@ -30,9 +30,9 @@ from typing import Any
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from tipover_predictor.studies import EXECUTORS
 from tipover_predictor.studies.cache import ResultCache, code_version
 from tipover_predictor.studies.cases import DUMP_TASK, Case, evaluate_case
+from tipover_predictor.studies.options import EXECUTORS
 
 
 class SweepError(RuntimeError):
