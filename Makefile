@@ -33,9 +33,11 @@ lint: setup
 report: setup
 	$(ENV) && python -m tipover_predictor.studies.report --out docs/report $(REPORT_ARGS)
 
-# The prediction-quality table (scenario x metric, with model and sensor errors).
+# The prediction-quality table (scenario x metric, with model and sensor errors), printed
+# and written to $(QUALITY_OUT) (default docs/quality.md).
+QUALITY_OUT ?= docs/quality.md
 quality: setup
-	$(ENV) && python -m tipover_predictor.quality $(QUALITY_ARGS)
+	$(ENV) && python -m tipover_predictor.quality --output $(QUALITY_OUT) $(QUALITY_ARGS)
 
 # Benchmarks print figures and assert nothing; Pinocchio is a benchmark-only dependency.
 bench: setup

@@ -103,3 +103,44 @@ def test_each_variant_believes_the_machine_it_names(monkeypatch, variant):
         want = getattr(truth.suspension, key) * variant.suspension_factor
         assert getattr(believed.suspension, key) == pytest.approx(want), key
     assert believed.kinematics == truth.kinematics
+
+
+def _full_row(scenario: str, variant: str, lead: float) -> dict:
+    """A row with every column the table shows."""
+    row = _row(scenario, variant, warning_lead=lead)
+    row.update(liftoff=8.0, no_return=math.inf, peak_pitch=math.radians(-3.5), first_danger=7.5,
+               danger_lead=0.5, danger_lead_no_return=math.nan)  # fmt: skip
+    return row
+
+
+def test_the_written_document_holds_every_row_of_the_table_and_the_goals():
+    rows = [_full_row("pick_and_place", "nominal", 3.0),
+            _full_row("pick_and_place", "sensors", 1.2),
+            _full_row("safe_pick_and_place", "nominal", math.nan)]  # fmt: skip
+    doc = quality.document(rows)
+    lines = doc.splitlines()
+    header, rule, *body = quality.table(rows).splitlines()
+    start = lines.index(header)
+    assert lines[start + 1] == rule
+    assert lines[start + 2 : start + 2 + len(rows)] == body
+    assert lines[start + 2 + len(rows)] == ""  # the table ends with its last row
+    assert "| pick_and_place | sensors | 8.00 | never | -3.50 | 5.00 | 1.20 |" in body[1]
+    for line in quality.verdict(rows):
+        assert "- " + line in lines
+    assert "2 scenarios × 2 variants (`nominal`, `sensors`)" in doc
+    for column in ("lift-off [s]", "peak pitch [°]", "WARNING episodes, CAUTION episodes"):
+        assert f"- **{column}**: " in doc  # explained below the table
+
+
+@pytest.mark.slow
+def test_quality_output_writes_the_rows_it_printed(tmp_path, capsys):
+    out = tmp_path / "sub" / "quality.md"
+    argv = ["--quick", "--scenario", "safe_pick_and_place", "--workers", "1", "--output", str(out)]
+    assert quality.main(argv) == 0
+    printed = capsys.readouterr().out
+    rows = [line for line in printed.splitlines() if line.startswith("| safe_pick_and_place |")]
+    assert len(rows) == 1
+    written = out.read_text(encoding="utf-8").splitlines()
+    assert rows[0] in written
+    assert sum(line.startswith("| safe_pick_and_place |") for line in written) == 1
+    assert "cycle p99" not in out.read_text(encoding="utf-8")  # timings stay on stdout

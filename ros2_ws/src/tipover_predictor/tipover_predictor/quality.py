@@ -2,8 +2,9 @@
 
 Does the monitor warn early, rarely cry wolf, and keep doing so when its model is wrong?
 
-    python -m tipover_predictor.quality            # full table (a few minutes on 2 cores)
-    python -m tipover_predictor.quality --quick    # nominal variant only
+    python -m tipover_predictor.quality                            # full table, printed
+    python -m tipover_predictor.quality --output docs/quality.md   # ... and written (make quality)
+    python -m tipover_predictor.quality --quick                    # nominal variant only
 
 Every bundled scenario is simulated with the reference integrator (scipy, events) as ground
 truth; the monitor then sees that run through its sensors, cycling at 50 Hz, with its own
@@ -27,6 +28,7 @@ import math
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -143,11 +145,69 @@ def verdict(rows: list[dict]) -> list[str]:
     return out
 
 
+EXPLANATION = """\
+Ground truth comes from the reference integrator (scipy, events) on every bundled scenario
+(`tipover_core/data/scenarios/`): the paper's tip-over pick-and-place, a safe pick-and-place, a
+fast extension with a sudden stop (braking-induced lift-off), a slow creep over the
+quasi-static limit (6 t), soft ground (k × 0.5), a heavier payload (7 t) and a backward rock
+over the rear edge with an empty, raised arm (on a machine with a heavier counterweight: with
+the paper's base the front edge does not lift). The monitor sees each run through its sensors
+at 50 Hz with its own model, deliberately wrong in the variants.
+
+The columns:
+
+- **scenario**: the bundled scenario (ground truth).
+- **model/sensors**: the monitor's view. `nominal`: its model is the truth's. `payload ±20 %`:
+  its model's payload (the estimator's prior) is 20 % off, and the online estimate has to
+  correct it. `suspension ±30 %`: edge stiffness and damping 30 % off. `sensors`: noise on
+  every sensor and 20 ms latency on the joint states and the IMU.
+- **lift-off [s]**: ground truth, the first time an edge leaves the ground (`never`: none does).
+- **no return [s]**: ground truth, the mass centre beyond the pivot edge (or the machine fallen).
+- **peak pitch [°]**: ground truth, the base pitch q3 of largest magnitude in the core's
+  convention (positive nose up, so a forward tip is negative; the ROS messages give REP-103's,
+  positive nose down); −57.30° is the 1 rad at which a run that fell over stops.
+- **1st WARNING [s], 1st DANGER [s]**: the first cycle at that level or above (STALE skipped).
+- **lead W→lift, lead D→lift, lead D→no return [s]**: the event's time minus the first alert at
+  that level; positive means the alert came first, `–` that the event never happens.
+- **WARNING episodes, CAUTION episodes**: separate stretches at that level or above (a STALE
+  cycle ends one); on the safe runs, the false alarms.
+
+Goals (issue 5): a WARNING at least 1.5 s before lift-off on every tip-over scenario in every
+variant; no DANGER or WARNING and at most one brief CAUTION on the safe runs. The cycle times
+are printed by the command, not written here: this file depends on the code only, so running
+the command again on unchanged code gives the same file.
+"""
+"""What the written table's columns and variants mean (Markdown)."""
+
+
+def document(rows: list[dict]) -> str:
+    """The Markdown file ``--output`` writes: the table, the goals checked, what it all means."""
+    scenarios = sorted({r["scenario"] for r in rows})
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    parts = [
+        "# Prediction quality",
+        "",
+        "Written by `tipover quality --output docs/quality.md` (`make quality`); do not edit. "
+        f"{len(scenarios)} scenarios × {len(variants)} variants "
+        f"({', '.join(f'`{v}`' for v in variants)}).",
+        "",
+        table(rows),
+        "",
+        *("- " + line for line in verdict(rows)),
+        "",
+        EXPLANATION,
+    ]
+    return "\n".join(parts)
+
+
 def _options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="nominal variant only")
     ap.add_argument("--scenario", action="append", metavar="NAME",
                     help="only this scenario (repeat the option for more)")  # fmt: skip
     ap.add_argument("--workers", type=positive_int, default=2, help="processes (default 2)")
+    ap.add_argument("--output", type=Path, metavar="MD",
+                    help="also write the table, the goals and their explanation to this "
+                    "Markdown file (make quality: docs/quality.md)")  # fmt: skip
 
 
 def add_quality_command(commands: argparse._SubParsersAction) -> None:
@@ -171,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark and print the table and the goals."""
+    """Run the benchmark, print the table and the goals, and write ``--output`` if given."""
     names = args.scenario or bundled_scenarios()
     for name in names:  # a typo is named at once, not from inside a worker
         load_scenario(name)
@@ -184,6 +244,10 @@ def run(args: argparse.Namespace) -> int:
     for line in verdict(rows):
         print("- " + line)
     print(f"- predictor cycle p99 over all cases: {max(r['cycle_p99_ms'] for r in rows):.1f} ms")
+    if args.output is not None:
+        args.output.parent.mkdir(parents=True, exist_ok=True)
+        args.output.write_text(document(rows), encoding="utf-8")
+        print(f"wrote {args.output}")
     return 0
 
 
