@@ -1,5 +1,9 @@
 """Hydraulic actuation of the boom and the stick: valves, cylinder pressures, joint torques.
 
+One module, though over 400 lines: the parameters (:class:`CylinderParams`,
+:class:`HydraulicParams`, their packed array) and the compiled kernels that read that array
+by offset must change together.
+
 The paper defers the hydraulics to its reference [1]; this is the standard lumped-fluid model of
 a valve-controlled cylinder, one per *function* (boom: two cylinders in parallel, stick: one):
 

@@ -1,5 +1,9 @@
 """The report's figures, drawn only from its CSV files (what is plotted is what is shipped).
 
+One module for all of them, though over 400 lines: the figures share their style, the
+tip-over threshold line and the map axes, and each is a few dozen lines that only the report
+calls.
+
 Each ``figure_*`` function takes the table(s) read by :func:`tables.read_csv` and returns a
 matplotlib :class:`~matplotlib.figure.Figure` (object API, no pyplot, no display needed).
 Conventions: forward rotation of the base (``-q3``, nose down) is positive and in degrees;

@@ -1,5 +1,9 @@
 """``tipover report``: regenerate the study report (Markdown, PNG figures, CSV behind each).
 
+One module, though over 400 lines: the Markdown's findings are written from the CSV files and
+names (:data:`CSV`, :data:`PNG`) that the pipeline writes, so the text and the pipeline change
+together.
+
 Run from the repository root::
 
     python -m tipover_predictor.studies.report            # writes docs/report/
