@@ -170,6 +170,50 @@ def test_reading_of_the_tables(model):
     assert yf > yr
 
 
+def test_the_packed_parameters_are_read_by_name():
+    """``MP`` names every slot of ``MachineParams.to_array`` once, with the field it holds."""
+    from tipover_core.params import MP, load_params
+
+    params = load_params()
+    mp = params.to_array()
+    assert sorted(int(k) for k in MP) == list(range(mp.size))
+    kin, s = params.kinematics, params.suspension
+    assert (mp[MP.m3], mp[MP.i3], mp[MP.c3x], mp[MP.c3y]) == (
+        params.base.mass,
+        params.base.inertia,
+        *params.base.com,
+    )
+    assert (mp[MP.m4], mp[MP.i4], mp[MP.c4x], mp[MP.c4y]) == (
+        params.boom.mass,
+        params.boom.inertia,
+        *params.boom.com,
+    )
+    assert (mp[MP.m5], mp[MP.i5], mp[MP.c5x], mp[MP.c5y]) == (
+        params.stick.mass,
+        params.stick.inertia,
+        *params.stick.com,
+    )
+    assert (mp[MP.ar], mp[MP.af], mp[MP.d3], mp[MP.a4], mp[MP.a5]) == (
+        kin.rear_offset,
+        kin.front_offset,
+        kin.pivot_height,
+        kin.boom_length,
+        kin.stick_length,
+    )
+    assert (mp[MP.k1], mp[MP.k2], mp[MP.b1], mp[MP.b2], mp[MP.x0]) == (
+        s.k_rear,
+        s.k_front,
+        s.b_rear,
+        s.b_front,
+        s.natural_length,
+    )
+    assert (mp[MP.mpay], mp[MP.g], mp[MP.e]) == (
+        params.payload_mass,
+        params.gravity,
+        params.restitution,
+    )
+
+
 def test_bad_input_raises_clear_errors(model):
     from tipover_core.errors import StateError
 

@@ -38,10 +38,10 @@ from tipover_core.predict import (
     pessimistic,
     spread,
 )
-from tipover_core.rollout import moment_fractions
+from tipover_core.rollout import N_RESULT, RolloutIndex, moment_fractions
 from tipover_core.scenarios import load_scenario
 from tipover_core.simulate import Drive, simulate
-from tipover_core.stability import margins
+from tipover_core.stability import N_MARGINS, MarginIndex, margins, margins_kernel
 
 LIFT_TOL = 1e-3
 """Agreement [m] of the largest edge lift with the fine run. The rollout scores the end of each
@@ -152,6 +152,46 @@ def test_the_rollout_scoring_is_the_stability_modules_moment_margin(run):
         assert (xa, xb) == (edges[0, 0], edges[1, 0])
 
 
+def test_the_rollout_scoring_is_the_stability_modules_moment_margin_bit_for_bit(run):
+    """With unit weight per mass, the scoring and ``margins_kernel`` give the same bits.
+
+    Both take measure 1 from ``stability.static_moment_margins``; the rollouts pass g = 1, so
+    the stability module's fractions at g = 1 are theirs exactly (at 9.81 they differ by
+    round-off, see above). Random poses in both phases, payloads from none to 8 t.
+    """
+    model = run[1]
+    rng = np.random.default_rng(11)
+    pos, edges, buf = np.empty((4, 2)), np.empty((2, 2)), np.empty(N_MARGINS)
+    for _ in range(100):
+        mp = model.mp.copy()
+        mp[MP.mpay] = 0.0 if rng.random() < 0.2 else rng.uniform(0.0, 8000.0)
+        phase = int(rng.integers(1, 3))
+        q = np.array([rng.uniform(-0.5, 0.5), rng.uniform(0.40, 0.47), rng.uniform(-0.6, 0.6),
+                      rng.uniform(-0.9, 1.3), rng.uniform(-2.8, -0.2)])  # fmt: skip
+        ff, fr, xc, _, _ = moment_fractions(mp, q, phase, pos, edges)
+        zeros = np.zeros((4, 2))
+        margins_kernel(body_masses(mp), pos, zeros, np.zeros(4), np.zeros(4), edges[0],
+                       edges[1], 1.0, buf)  # fmt: skip
+        got = (ff, fr, xc)
+        want = (buf[MarginIndex.MOMENT_FRACTION_FRONT], buf[MarginIndex.MOMENT_FRACTION_REAR],
+                buf[MarginIndex.COM_X])  # fmt: skip
+        assert np.array(got).tobytes() == np.array(want).tobytes()
+
+
+def test_the_result_layout_names_every_score():
+    """``RolloutIndex`` covers the result array once, and ``BranchResult`` reads it by name."""
+    assert sorted(int(k) for k in RolloutIndex) == list(range(N_RESULT))
+    r = np.arange(N_RESULT, dtype=float) + 10.0
+    got = BranchResult.from_array(r)
+    assert got.min_margin == r[RolloutIndex.MIN_MARGIN]
+    assert got.time_to_liftoff == r[RolloutIndex.T_LIFTOFF]
+    assert got.time_to_no_return == r[RolloutIndex.T_NO_RETURN]
+    assert got.peak_pitch == r[RolloutIndex.PEAK_PITCH]
+    assert got.lifted_edge == r[RolloutIndex.LIFT_EDGE]
+    assert got.max_lift == r[RolloutIndex.MAX_LIFT]
+    assert got.steps == r[RolloutIndex.STEPS]
+
+
 def test_the_dormand_prince_tableau_is_scipys():
     """The step's coefficients against scipy's RK45 (an independent transcription)."""
     from scipy.integrate._ivp.rk import RK45
@@ -184,11 +224,11 @@ def test_dense_output_is_scipys_extension_and_fourth_order_accurate(run):
     y = np.concatenate([res.q[i], res.qd[i], res.h[i]])
     phase, u = int(res.phase[i]), np.array(scen.valves_at(res.t[i]))
     ws, ks = new_workspace(), new_dp5_workspace()
-    deriv_hold(model.mp, model.hp, y, phase, u, ks[0], ws)
+    deriv_hold(model.mp, model.hp, y, phase, u, ks.k1, ws)
     h = 0.03
     yn = np.empty(NY)
     assert dp5_attempt(model.mp, model.hp, y, phase, h, u, ws, ks, yn, 1e-6) <= 1.0
-    K = np.array([ks[k] for k in range(7)])
+    K = np.array([ks.k1, ks.k2, ks.k3, ks.k4, ks.k5, ks.k6, ks.k7])
     out = np.empty(NY)
     for theta in (0.0, 0.13, 0.5, 0.87, 1.0):
         dp5_dense(y, h, ks, theta, out)
