@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tipover_core._jit import njit
+from tipover_core._jit import njit, njit_inline
 from tipover_core.hydraulics import NH, hydraulics_rhs
 from tipover_core.params import MP
 from tipover_core.phases import lock_coordinate, map_pivot, switch_phase
@@ -88,46 +88,37 @@ def new_workspace():
                      np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY))  # fmt: skip
 
 
-# The steps of a derivative that deriv and deriv_hold share: each is written once, so that the
-# general derivative and the rollouts' one cannot drift apart.
+# The steps of a derivative that deriv and deriv_hold share besides the mechanics
+# (planar.dynamics_terms, planar.suspension) and the solve: each is written once, so that the
+# general derivative and the rollouts' one cannot drift apart. They are inlined into both
+# (njit_inline) and take the workspace's arrays, not the workspace: as calls, handing the whole
+# tuple over, they made the rollouts' derivative twice as slow (bench/bench_names.py).
 
 
-@njit
-def _mechanics(mp, q, qd, kin_phase, phase, compliant, ws):
-    """Mass matrix and C + G at ``q, q̇`` in ``kin_phase``'s coordinates into the workspace.
-
-    If ``compliant``, also the suspension's generalized forces and edge loads in ``phase``
-    (``ws.tau_s``, ``ws.edges``).
-    """
-    dynamics_terms(mp, q, qd, kin_phase, ws.M, ws.hv)
-    if compliant:
-        suspension(mp, q, qd, phase, ws.tau_s, ws.edges)
-
-
-@njit
-def _valve_torques(hp, y, u, q, qd, ws):
-    """Cylinder torques τ4, τ5 [N·m] into ``ws.tau``, hydraulic rates into ``ws.hdot``.
+@njit_inline
+def _valve_torques(hp, y, u, q, qd, tau, hdot):
+    """Cylinder torques τ4, τ5 [N·m] into ``tau``, hydraulic state rates into ``hdot``.
 
     Under valve commands ``u`` (2,) [1], from the hydraulic state in ``y``.
     """
-    ws.tau[3], ws.tau[4] = hydraulics_rhs(hp, y[2 * NQ :], u, q[3], q[4], qd[3], qd[4], ws.hdot)
+    tau[3], tau[4] = hydraulics_rhs(hp, y[2 * NQ :], u, q[3], q[4], qd[3], qd[4], hdot)
 
 
-@njit
-def _free_rhs(ws):
-    """Right-hand side ``τ - C - G - τ_susp`` of ``M q̈ = …`` into ``ws.rhs``."""
+@njit_inline
+def _free_rhs(tau, hv, tau_s, rhs):
+    """Right-hand side ``τ - C - G - τ_susp`` of ``M q̈ = …`` into ``rhs``."""
     for i in range(NQ):
-        ws.rhs[i] = ws.tau[i] - ws.hv[i] - ws.tau_s[i]
+        rhs[i] = tau[i] - hv[i] - tau_s[i]
 
 
-@njit
-def _pack(qd, ws, dy):
-    """``dy = (q̇, q̈, ḣ)`` from the rates ``qd`` and the workspace."""
+@njit_inline
+def _pack(qd, qdd, hdot, dy):
+    """``dy = (q̇, q̈, ḣ)``."""
     for i in range(NQ):
         dy[i] = qd[i]
-        dy[NQ + i] = ws.qdd[i]
+        dy[NQ + i] = qdd[i]
     for i in range(NH):
-        dy[2 * NQ + i] = ws.hdot[i]
+        dy[2 * NQ + i] = hdot[i]
 
 
 @njit
@@ -138,15 +129,16 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
     """
     q = y[0:NQ]
     qd = y[NQ : 2 * NQ]
-    M, hv, tau_s, tau, qdd, r = ws.M, ws.hv, ws.tau_s, ws.tau, ws.qdd, ws.r
+    M, hv, tau_s, edges, tau, qdd, hdot = ws.M, ws.hv, ws.tau_s, ws.edges, ws.tau, ws.qdd, ws.hdot
+    rhs, r, work = ws.rhs, ws.r, ws.work
     for i in range(NQ):
         tau_s[i] = 0.0
         tau[i] = 0.0
         qdd[i] = 0.0
     for i in range(4):
-        ws.edges[i] = 0.0
+        edges[i] = 0.0
     for i in range(NH):
-        ws.hdot[i] = 0.0
+        hdot[i] = 0.0
     if drive == DRIVE_PRESCRIBED:
         for j in range(2):
             ws.arm_q[j], ws.arm_qd[j], ws.arm_qdd[j] = min_jerk(sched_t, sched_v, t, j)
@@ -156,25 +148,27 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
         q[3], q[4], qd[3], qd[4] = ws.arm_q[0], ws.arm_q[1], ws.arm_qd[0], ws.arm_qd[1]
     kin_phase = 1 if phase == 0 else phase
     compliant = contact == CONTACT_COMPLIANT
-    _mechanics(mp, q, qd, kin_phase, phase, compliant, ws)
+    dynamics_terms(mp, q, qd, kin_phase, M, hv)
     if compliant:
+        suspension(mp, q, qd, phase, tau_s, edges)
         n0 = 1
     else:
         n0 = 3 if phase == 0 else 2
     if drive == DRIVE_VALVES:
-        ws.u[0] = linear(sched_t, sched_v, t, 0)
-        ws.u[1] = linear(sched_t, sched_v, t, 1)
-        _valve_torques(hp, y, ws.u, q, qd, ws)
+        u = ws.u
+        u[0] = linear(sched_t, sched_v, t, 0)
+        u[1] = linear(sched_t, sched_v, t, 1)
+        _valve_torques(hp, y, u, q, qd, tau, hdot)
     elif drive == DRIVE_TORQUE:
         tau[3] = linear(sched_t, sched_v, t, 0)
         tau[4] = linear(sched_t, sched_v, t, 1)
-    _free_rhs(ws)
+    _free_rhs(tau, hv, tau_s, rhs)
     if drive == DRIVE_PRESCRIBED:
         qdd[3], qdd[4] = ws.arm_qdd[0], ws.arm_qdd[1]
         for i in range(n0, 3):
-            ws.rhs[i] -= M[i, 3] * qdd[3] + M[i, 4] * qdd[4]
+            rhs[i] -= M[i, 3] * qdd[3] + M[i, 4] * qdd[4]
         if n0 < 3:
-            solve_spd(M, ws.rhs, n0, 3, qdd, ws.work)
+            solve_spd(M, rhs, n0, 3, qdd, work)
         # torques the actuators must deliver to follow the trajectory
         for i in range(3, NQ):
             s = hv[i] + tau_s[i]
@@ -182,7 +176,7 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
                 s += M[i, k] * qdd[k]
             tau[i] = s
     else:
-        solve_spd(M, ws.rhs, n0, NQ, qdd, ws.work)
+        solve_spd(M, rhs, n0, NQ, qdd, work)
     # reactions that hold the locked coordinates: r_i = (M q̈ + C + G + τ_susp - τ)_i
     for i in range(3):
         s = hv[i] + tau_s[i] - tau[i]
@@ -192,8 +186,8 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
     aux[AUX_FRICTION] = r[0]
     aux[AUX_TAU4], aux[AUX_TAU5] = tau[3], tau[4]
     if compliant:
-        aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = ws.edges[EdgeLoad.Y_REAR], ws.edges[EdgeLoad.Y_FRONT]
-        aux[AUX_F_REAR], aux[AUX_F_FRONT] = ws.edges[EdgeLoad.F_REAR], ws.edges[EdgeLoad.F_FRONT]
+        aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = edges[EdgeLoad.Y_REAR], edges[EdgeLoad.Y_FRONT]
+        aux[AUX_F_REAR], aux[AUX_F_FRONT] = edges[EdgeLoad.F_REAR], edges[EdgeLoad.F_FRONT]
     else:
         l3 = mp[MP.ar] + mp[MP.af]
         s3 = np.sin(q[2])
@@ -208,7 +202,7 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
         else:
             aux[AUX_F_REAR], aux[AUX_F_FRONT] = 0.0, r[1]
             aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = -l3 * s3, 0.0
-    _pack(qd, ws, dy)
+    _pack(qd, qdd, hdot, dy)
 
 
 @njit
@@ -222,13 +216,16 @@ def deriv_hold(mp, hp, y, phase, u, dy, ws):
     """
     q = y[0:NQ]
     qd = y[NQ : 2 * NQ]
-    _mechanics(mp, q, qd, phase, phase, True, ws)
-    ws.tau[0], ws.tau[1], ws.tau[2] = 0.0, 0.0, 0.0
-    _valve_torques(hp, y, u, q, qd, ws)
-    _free_rhs(ws)
-    ws.qdd[0] = 0.0
-    solve_spd(ws.M, ws.rhs, 1, NQ, ws.qdd, ws.work)
-    _pack(qd, ws, dy)
+    M, hv, tau_s, edges, tau, qdd, hdot = ws.M, ws.hv, ws.tau_s, ws.edges, ws.tau, ws.qdd, ws.hdot
+    rhs, work = ws.rhs, ws.work
+    dynamics_terms(mp, q, qd, phase, M, hv)
+    suspension(mp, q, qd, phase, tau_s, edges)
+    tau[0], tau[1], tau[2] = 0.0, 0.0, 0.0
+    _valve_torques(hp, y, u, q, qd, tau, hdot)
+    _free_rhs(tau, hv, tau_s, rhs)
+    qdd[0] = 0.0
+    solve_spd(M, rhs, 1, NQ, qdd, work)
+    _pack(qd, qdd, hdot, dy)
 
 
 @njit
