@@ -54,8 +54,8 @@ class Workspace(NamedTuple):
 
     One set per integrating thread (:func:`new_workspace`). Separate arrays, not views of
     one: numba reference-counts every view it makes, and slicing one scratch array ~20 times
-    per derivative cost a third of its time. A named tuple costs nothing over a plain one: its
-    fields are resolved at compile time (``bench/bench_names.py``).
+    per derivative cost a third of its time. A named tuple compiles to the code of a plain
+    one: its fields are resolved at compile time.
     """
 
     M: np.ndarray  # (5, 5) mass matrix [kg, kg·m, kg·m²]

@@ -39,5 +39,11 @@ numba.config.THREADING_LAYER = "workqueue"
 njit = _numba_njit(cache=True, nogil=True, error_model="numpy")
 """Decorator for the core's compiled kernels."""
 
+njit_inline = _numba_njit(cache=True, nogil=True, error_model="numpy", inline="always")
+"""Decorator for small steps shared by several kernels: numba pastes the step's code into each
+caller. A call from one compiled function to another is not inlined by LLVM (each is compiled
+on its own) and passes every array as a reference-counted struct: four such steps in the
+derivatives cost them a fifth to a third of their time (``bench/bench_names.py``)."""
+
 njit_parallel = _numba_njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 """Decorator for kernels that spread independent work (``numba.prange``) over the cores."""

@@ -19,6 +19,7 @@ Differential Equations I*, II.4).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -63,14 +64,27 @@ to real eigenvalues of about -1,650 1/s, beyond the stiffest chamber mode of the
 with a fine fixed-step run (``tests/unit/test_predict.py``)."""
 
 
+class Stages(NamedTuple):
+    """Stage derivatives ``k1 … k7`` of a Dormand–Prince step and a stage state, each (NY,).
+
+    Separate arrays, see :class:`tipover_core.integrator.Workspace`.
+    """
+
+    k1: np.ndarray
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    k5: np.ndarray
+    k6: np.ndarray
+    k7: np.ndarray  # the derivative at the step's end: the next step's k1 (first same as last)
+    yt: np.ndarray  # the state at which a stage is evaluated
+
+
 @njit
 def new_dp5_workspace():
-    """Stage arrays for :func:`dp5_attempt`: ``k1 … k7`` and a stage state.
-
-    They are separate arrays, see :func:`tipover_core.integrator.new_workspace`.
-    """
-    return (np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
-            np.zeros(NY), np.zeros(NY))  # fmt: skip
+    """Zeroed :class:`Stages` for :func:`dp5_attempt`."""
+    return Stages(np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
+                  np.zeros(NY), np.zeros(NY), np.zeros(NY))  # fmt: skip
 
 
 @njit
@@ -80,12 +94,13 @@ def dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol):
     The result goes to ``yn`` and the error norm is returned (accept when ≤ 1). With the
     commands held the system is autonomous, so no time is passed.
 
-    ``ks[0]`` must hold the derivative at ``y``; on return ``ks[6]`` holds the derivative at
+    ``ks.k1`` must hold the derivative at ``y``; on return ``ks.k7`` holds the derivative at
     ``yn``, the next step's first stage (first same as last). ``ws`` is the derivative's
     workspace (:func:`tipover_core.integrator.new_workspace`), ``ks`` from
     :func:`new_dp5_workspace`.
     """
-    k1, k2, k3, k4, k5, k6, k7, yt = ks[0], ks[1], ks[2], ks[3], ks[4], ks[5], ks[6], ks[7]
+    k1, k2, k3, k4, k5, k6, k7 = ks.k1, ks.k2, ks.k3, ks.k4, ks.k5, ks.k6, ks.k7
+    yt = ks.yt
     n = y.shape[0]
     for i in range(n):
         yt[i] = y[i] + h * _A21 * k1[i]
@@ -123,7 +138,7 @@ def dp5_dense(y, h, ks, theta, out):
     round-off, the step's result at θ = 1) from the stages in ``ks`` that
     :func:`dp5_attempt` left, ``0 ≤ θ ≤ 1``. Events are located on it within a step.
     """
-    k1, k3, k4, k5, k6, k7 = ks[0], ks[2], ks[3], ks[4], ks[5], ks[6]
+    k1, k3, k4, k5, k6, k7 = ks.k1, ks.k3, ks.k4, ks.k5, ks.k6, ks.k7
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta

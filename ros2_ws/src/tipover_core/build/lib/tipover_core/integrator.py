@@ -23,19 +23,16 @@ Each step's auxiliary outputs (``AUX_*`` indices) are recorded with the state.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from tipover_core._jit import njit
+from tipover_core._jit import njit, njit_inline
 from tipover_core.hydraulics import NH, hydraulics_rhs
 from tipover_core.params import MP
 from tipover_core.phases import lock_coordinate, map_pivot, switch_phase
-from tipover_core.planar import dynamics_terms, solve_spd, suspension
+from tipover_core.planar import SOLVE_WORK, EdgeLoad, dynamics_terms, solve_spd, suspension
 from tipover_core.schedules import linear, min_jerk
-
-_AF = MP.af
-_AR = MP.ar
-_E = MP.e
-_X0 = MP.x0
 
 NQ = 5
 NY = 2 * NQ + NH
@@ -52,30 +49,89 @@ _RIGID_LAND_RATE = 1e-3
 """Pitch rate [rad/s] below which a bouncing rigid base is taken as landed."""
 
 
+class Workspace(NamedTuple):
+    """Work arrays of :func:`deriv`, :func:`deriv_hold` and :func:`rk4_step`, by name.
+
+    One set per integrating thread (:func:`new_workspace`). Separate arrays, not views of
+    one: numba reference-counts every view it makes, and slicing one scratch array ~20 times
+    per derivative cost a third of its time. A named tuple costs nothing over a plain one: its
+    fields are resolved at compile time (``bench/bench_names.py``).
+    """
+
+    M: np.ndarray  # (5, 5) mass matrix [kg, kg·m, kg·m²]
+    hv: np.ndarray  # (5,) C(q, q̇) + G(q) [N, N·m]
+    tau_s: np.ndarray  # (5,) suspension generalized forces [N, N·m]
+    edges: np.ndarray  # (4,) edge heights and forces, indexed by EdgeLoad [m, N]
+    tau: np.ndarray  # (5,) actuator generalized forces [N, N·m]
+    qdd: np.ndarray  # (5,) generalized accelerations [m/s², rad/s²]
+    hdot: np.ndarray  # (NH,) hydraulic state rates (see tipover_core.hydraulics)
+    arm_q: np.ndarray  # (2,) prescribed arm joint angles q4, q5 [rad]
+    arm_qd: np.ndarray  # (2,) their rates [rad/s]
+    arm_qdd: np.ndarray  # (2,) their accelerations [rad/s²]
+    u: np.ndarray  # (2,) valve commands of the schedule [1]
+    rhs: np.ndarray  # (5,) τ - C - G - τ_susp [N, N·m]
+    r: np.ndarray  # (3,) reactions holding q1, q2, q3 [N, N, N·m]
+    work: np.ndarray  # (SOLVE_WORK,) Cholesky factor of solve_spd
+    k1: np.ndarray  # (NY,) RK4 stages
+    k2: np.ndarray  # (NY,)
+    k3: np.ndarray  # (NY,)
+    k4: np.ndarray  # (NY,)
+    yt: np.ndarray  # (NY,) RK4 stage state
+
+
 @njit
 def new_workspace():
-    """Work arrays for :func:`rk4_step` and :func:`deriv`: one set per integrating thread.
+    """A :class:`Workspace` for one integrating thread, zeroed."""
+    return Workspace(np.zeros((5, 5)), np.zeros(5), np.zeros(5), np.zeros(4), np.zeros(5),
+                     np.zeros(5), np.zeros(NH), np.zeros(2), np.zeros(2), np.zeros(2),
+                     np.zeros(2), np.zeros(5), np.zeros(3), np.zeros(SOLVE_WORK), np.zeros(NY),
+                     np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY))  # fmt: skip
 
-    A tuple of separate arrays, not views of one: numba reference-counts every view it makes,
-    and slicing one scratch array ~20 times per derivative cost a third of its time.
+
+# The steps of a derivative that deriv and deriv_hold share besides the mechanics
+# (planar.dynamics_terms, planar.suspension) and the solve: each is written once, so that the
+# general derivative and the rollouts' one cannot drift apart. They are inlined into both
+# (njit_inline) and take the workspace's arrays, not the workspace: as calls, handing the whole
+# tuple over, they made the rollouts' derivative twice as slow (bench/bench_names.py).
+
+
+@njit_inline
+def _valve_torques(hp, y, u, q, qd, tau, hdot):
+    """Cylinder torques τ4, τ5 [N·m] into ``tau``, hydraulic state rates into ``hdot``.
+
+    Under valve commands ``u`` (2,) [1], from the hydraulic state in ``y``.
     """
-    return (np.zeros((5, 5)), np.zeros(5), np.zeros(5), np.zeros(4), np.zeros(5), np.zeros(5),
-            np.zeros(NH), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(5),
-            np.zeros(3), np.zeros(30), np.zeros(NY), np.zeros(NY), np.zeros(NY), np.zeros(NY),
-            np.zeros(NY))  # fmt: skip
+    tau[3], tau[4] = hydraulics_rhs(hp, y[2 * NQ :], u, q[3], q[4], qd[3], qd[4], hdot)
+
+
+@njit_inline
+def _free_rhs(tau, hv, tau_s, rhs):
+    """Right-hand side ``τ - C - G - τ_susp`` of ``M q̈ = …`` into ``rhs``."""
+    for i in range(NQ):
+        rhs[i] = tau[i] - hv[i] - tau_s[i]
+
+
+@njit_inline
+def _pack(qd, qdd, hdot, dy):
+    """``dy = (q̇, q̈, ḣ)``."""
+    for i in range(NQ):
+        dy[i] = qd[i]
+        dy[NQ + i] = qdd[i]
+    for i in range(NH):
+        dy[2 * NQ + i] = hdot[i]
 
 
 @njit
 def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
-    """Time derivative ``dy`` of the machine state; fills ``aux``.
+    """Time derivative ``dy`` of the machine state; fills ``aux`` (indexed by ``AUX_*``).
 
     ``ws`` (:func:`new_workspace`) is scratch space: the evaluation allocates nothing.
     """
-    q = y[0:5]
-    qd = y[5:10]
-    M, hv, tau_s, edges, tau, qdd, hdot = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
-    arm_q, arm_qd, arm_qdd, u, rhs, r, work = ws[7], ws[8], ws[9], ws[10], ws[11], ws[12], ws[13]
-    for i in range(5):
+    q = y[0:NQ]
+    qd = y[NQ : 2 * NQ]
+    M, hv, tau_s, edges, tau, qdd, hdot = ws.M, ws.hv, ws.tau_s, ws.edges, ws.tau, ws.qdd, ws.hdot
+    rhs, r, work = ws.rhs, ws.r, ws.work
+    for i in range(NQ):
         tau_s[i] = 0.0
         tau[i] = 0.0
         qdd[i] = 0.0
@@ -85,54 +141,55 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
         hdot[i] = 0.0
     if drive == DRIVE_PRESCRIBED:
         for j in range(2):
-            arm_q[j], arm_qd[j], arm_qdd[j] = min_jerk(sched_t, sched_v, t, j)
+            ws.arm_q[j], ws.arm_qd[j], ws.arm_qdd[j] = min_jerk(sched_t, sched_v, t, j)
         # the arm is kinematically driven: the state's arm entries follow the trajectory
         q = q.copy()
         qd = qd.copy()
-        q[3], q[4], qd[3], qd[4] = arm_q[0], arm_q[1], arm_qd[0], arm_qd[1]
+        q[3], q[4], qd[3], qd[4] = ws.arm_q[0], ws.arm_q[1], ws.arm_qd[0], ws.arm_qd[1]
     kin_phase = 1 if phase == 0 else phase
+    compliant = contact == CONTACT_COMPLIANT
     dynamics_terms(mp, q, qd, kin_phase, M, hv)
-    if contact == CONTACT_COMPLIANT:
+    if compliant:
         suspension(mp, q, qd, phase, tau_s, edges)
         n0 = 1
     else:
         n0 = 3 if phase == 0 else 2
     if drive == DRIVE_VALVES:
+        u = ws.u
         u[0] = linear(sched_t, sched_v, t, 0)
         u[1] = linear(sched_t, sched_v, t, 1)
-        tau[3], tau[4] = hydraulics_rhs(hp, y[10:16], u, q[3], q[4], qd[3], qd[4], hdot)
+        _valve_torques(hp, y, u, q, qd, tau, hdot)
     elif drive == DRIVE_TORQUE:
         tau[3] = linear(sched_t, sched_v, t, 0)
         tau[4] = linear(sched_t, sched_v, t, 1)
-    for i in range(5):
-        rhs[i] = tau[i] - hv[i] - tau_s[i]
+    _free_rhs(tau, hv, tau_s, rhs)
     if drive == DRIVE_PRESCRIBED:
-        qdd[3], qdd[4] = arm_qdd[0], arm_qdd[1]
+        qdd[3], qdd[4] = ws.arm_qdd[0], ws.arm_qdd[1]
         for i in range(n0, 3):
             rhs[i] -= M[i, 3] * qdd[3] + M[i, 4] * qdd[4]
         if n0 < 3:
             solve_spd(M, rhs, n0, 3, qdd, work)
         # torques the actuators must deliver to follow the trajectory
-        for i in range(3, 5):
+        for i in range(3, NQ):
             s = hv[i] + tau_s[i]
-            for k in range(5):
+            for k in range(NQ):
                 s += M[i, k] * qdd[k]
             tau[i] = s
     else:
-        solve_spd(M, rhs, n0, 5, qdd, work)
+        solve_spd(M, rhs, n0, NQ, qdd, work)
     # reactions that hold the locked coordinates: r_i = (M q̈ + C + G + τ_susp - τ)_i
     for i in range(3):
         s = hv[i] + tau_s[i] - tau[i]
-        for k in range(5):
+        for k in range(NQ):
             s += M[i, k] * qdd[k]
         r[i] = s
     aux[AUX_FRICTION] = r[0]
     aux[AUX_TAU4], aux[AUX_TAU5] = tau[3], tau[4]
-    if contact == CONTACT_COMPLIANT:
-        aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = edges[0], edges[1]
-        aux[AUX_F_REAR], aux[AUX_F_FRONT] = edges[2], edges[3]
+    if compliant:
+        aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = edges[EdgeLoad.Y_REAR], edges[EdgeLoad.Y_FRONT]
+        aux[AUX_F_REAR], aux[AUX_F_FRONT] = edges[EdgeLoad.F_REAR], edges[EdgeLoad.F_FRONT]
     else:
-        l3 = mp[_AR] + mp[_AF]
+        l3 = mp[MP.ar] + mp[MP.af]
         s3 = np.sin(q[2])
         if phase == 0:
             # vertical reaction r1 = F_A + F_B; moment about A: r2 = l3 F_B
@@ -145,39 +202,30 @@ def deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux, ws):
         else:
             aux[AUX_F_REAR], aux[AUX_F_FRONT] = 0.0, r[1]
             aux[AUX_Y_REAR], aux[AUX_Y_FRONT] = -l3 * s3, 0.0
-    for i in range(5):
-        dy[i] = qd[i]
-        dy[5 + i] = qdd[i]
-    for i in range(NH):
-        dy[10 + i] = hdot[i]
+    _pack(qd, qdd, hdot, dy)
 
 
 @njit
 def deriv_hold(mp, hp, y, phase, u, dy, ws):
     """Time derivative ``dy`` of the machine state under held valve commands ``u`` (2,) [1].
 
-    :func:`deriv` with the valve drive on the compliant base, the same arithmetic (the same
-    bits), for the horizon rollouts: without the schedule lookup, the reactions and the
+    :func:`deriv` with the valve drive on the compliant base, made of the same steps (the
+    same bits), for the horizon rollouts: without the schedule lookup, the reactions and the
     auxiliary outputs that a rollout does not read, which took a fifth of the derivative's
     time. ``ws`` as for :func:`deriv`.
     """
-    q = y[0:5]
-    qd = y[5:10]
-    M, hv, tau_s, edges, tau, qdd, hdot = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
-    rhs, work = ws[11], ws[13]
+    q = y[0:NQ]
+    qd = y[NQ : 2 * NQ]
+    M, hv, tau_s, edges, tau, qdd, hdot = ws.M, ws.hv, ws.tau_s, ws.edges, ws.tau, ws.qdd, ws.hdot
+    rhs, work = ws.rhs, ws.work
     dynamics_terms(mp, q, qd, phase, M, hv)
     suspension(mp, q, qd, phase, tau_s, edges)
     tau[0], tau[1], tau[2] = 0.0, 0.0, 0.0
-    tau[3], tau[4] = hydraulics_rhs(hp, y[10:16], u, q[3], q[4], qd[3], qd[4], hdot)
-    for i in range(5):
-        rhs[i] = tau[i] - hv[i] - tau_s[i]
+    _valve_torques(hp, y, u, q, qd, tau, hdot)
+    _free_rhs(tau, hv, tau_s, rhs)
     qdd[0] = 0.0
-    solve_spd(M, rhs, 1, 5, qdd, work)
-    for i in range(5):
-        dy[i] = qd[i]
-        dy[5 + i] = qdd[i]
-    for i in range(NH):
-        dy[10 + i] = hdot[i]
+    solve_spd(M, rhs, 1, NQ, qdd, work)
+    _pack(qd, qdd, hdot, dy)
 
 
 @njit
@@ -194,7 +242,7 @@ def deriv_once(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, dy, aux):
 def rk4_step(mp, hp, drive, contact, t, y, phase, dt, sched_t, sched_v, aux, ws):
     """One classical RK4 step in place; ``ws`` from :func:`new_workspace`."""
     n = y.shape[0]
-    k1, k2, k3, k4, yt = ws[14], ws[15], ws[16], ws[17], ws[18]
+    k1, k2, k3, k4, yt = ws.k1, ws.k2, ws.k3, ws.k4, ws.yt
     deriv(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, k1, aux, ws)
     for i in range(n):
         yt[i] = y[i] + 0.5 * dt * k1[i]
@@ -221,9 +269,9 @@ def contact_events(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, aux, l
     """
     q = y[0:5]
     qd = y[5:10]
-    x0 = mp[_X0]
+    x0 = mp[MP.x0]
     if contact == CONTACT_COMPLIANT:
-        l3 = mp[_AR] + mp[_AF]
+        l3 = mp[MP.ar] + mp[MP.af]
         y_rear = q[1] if phase == 1 else q[1] - l3 * np.sin(q[2])
         if located or (phase == 1 and y_rear > x0) or (phase == 2 and y_rear < x0):
             return switch_phase(mp, q, qd, phase)
@@ -241,7 +289,7 @@ def contact_events(mp, hp, drive, contact, t, y, phase, sched_t, sched_v, aux, l
     if not landed:
         return phase, 0.0
     q[2] = 0.0
-    dke = lock_coordinate(mp, q, qd, phase, 2, 2, mp[_E])
+    dke = lock_coordinate(mp, q, qd, phase, 2, 2, mp[MP.e])
     if abs(qd[2]) > _RIGID_LAND_RATE:
         return phase, dke  # bounced
     qd[2] = 0.0

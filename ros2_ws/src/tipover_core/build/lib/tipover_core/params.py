@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -156,28 +157,45 @@ class MachineParams:
             "k1": s.k_rear, "k2": s.k_front, "b1": s.b_rear, "b2": s.b_front,
             "x0": s.natural_length, "g": self.gravity, "e": self.restitution,
         }  # fmt: skip
-        out = np.empty(len(MP_FIELDS))
-        for i, name in enumerate(MP_FIELDS):
-            out[i] = values[name]
+        out = np.empty(len(MP))
+        for index in MP:
+            out[index] = values[index.name]
         return out
 
 
-MP_FIELDS = (
-    "m3", "i3", "c3x", "c3y", "m4", "i4", "c4x", "c4y", "m5", "i5", "c5x", "c5y", "mpay",
-    "ar", "af", "d3", "a4", "a5", "k1", "k2", "b1", "b2", "x0", "g", "e",
-)  # fmt: skip
-"""Order of the packed parameter array (``MachineParams.to_array``)."""
+class MP(IntEnum):
+    """Position of each value in the packed parameter array (``MachineParams.to_array``).
 
+    Compiled kernels index it by name, ``mp[MP.m3]``: numba folds an ``IntEnum`` member to
+    its integer at compile time, so the name costs nothing (``bench/bench_names.py``).
+    """
 
-class _Layout:
-    """Named indices into the packed parameter array, e.g. ``MP.m3``."""
+    m3 = 0  # base mass [kg]
+    i3 = 1  # base centroidal inertia [kg·m²]
+    c3x = 2  # base mass centre x in the base frame [m]
+    c3y = 3  # base mass centre y in the base frame [m]
+    m4 = 4  # boom mass [kg]
+    i4 = 5  # boom centroidal inertia [kg·m²]
+    c4x = 6  # boom mass centre x in the boom frame [m]
+    c4y = 7  # boom mass centre y in the boom frame [m]
+    m5 = 8  # stick mass [kg]
+    i5 = 9  # stick centroidal inertia [kg·m²]
+    c5x = 10  # stick mass centre x in the stick frame [m]
+    c5y = 11  # stick mass centre y in the stick frame [m]
+    mpay = 12  # payload point mass at the stick tip [kg]
+    ar = 13  # rear offset a_r [m]
+    af = 14  # front offset a_f [m]
+    d3 = 15  # boom pivot height d3 [m]
+    a4 = 16  # boom length a4 [m]
+    a5 = 17  # stick length a5 [m]
+    k1 = 18  # rear spring stiffness [N/m]
+    k2 = 19  # front spring stiffness [N/m]
+    b1 = 20  # rear damping [N·s/m]
+    b2 = 21  # front damping [N·s/m]
+    x0 = 22  # spring natural length [m]
+    g = 23  # gravitational acceleration [m/s²]
+    e = 24  # rigid-contact restitution [1]
 
-    def __init__(self, names: tuple[str, ...]) -> None:
-        for i, name in enumerate(names):
-            setattr(self, name, i)
-
-
-MP: Any = _Layout(MP_FIELDS)
 
 _SUSPENSION_FIELDS = {f.name for f in dataclasses.fields(Suspension)}
 

@@ -17,17 +17,28 @@ loop creates no objects. Indices in code are 0-based: ``q[0]`` is the paper's ``
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 
 from tipover_core._jit import njit
 from tipover_core.params import MP
 
-_M3, _I3, _C3X, _C3Y = MP.m3, MP.i3, MP.c3x, MP.c3y
-_M4, _I4, _C4X, _C4Y = MP.m4, MP.i4, MP.c4x, MP.c4y
-_M5, _I5, _C5X, _C5Y, _MPAY = MP.m5, MP.i5, MP.c5x, MP.c5y, MP.mpay
-_AR, _AF, _D3, _A4, _A5 = MP.ar, MP.af, MP.d3, MP.a4, MP.a5
-_K1, _K2, _B1, _B2, _X0, _G = MP.k1, MP.k2, MP.b1, MP.b2, MP.x0, MP.g
+
+class EdgeLoad(IntEnum):
+    """Position of each value in the (4,) edge array written by :func:`suspension`."""
+
+    Y_REAR = 0  # height of the rear edge A above the ground [m]
+    Y_FRONT = 1  # height of the front edge B above the ground [m]
+    F_REAR = 2  # upward spring force at A [N]
+    F_FRONT = 3  # upward spring force at B [N]
+
+
+class Edge(IntEnum):
+    """Row of each edge in the (2, 2) points of :func:`edge_points` (columns x, y)."""
+
+    REAR = 0  # rear edge A
+    FRONT = 1  # front edge B
 
 
 @njit
@@ -61,22 +72,22 @@ def _link_vectors(mp, q, phase):
     ``v4`` and → boom mass centre ``w4``, boom tip → stick tip ``v5`` and → stick mass
     centre ``w5``, each as (x, y).
     """
-    bxb = mp[_AR] if phase == 1 else -mp[_AF]
-    byb = mp[_D3]
+    bxb = mp[MP.ar] if phase == 1 else -mp[MP.af]
+    byb = mp[MP.d3]
     c3, s3 = math.cos(q[2]), math.sin(q[2])
     t4 = q[2] + q[3]
     c4, s4 = math.cos(t4), math.sin(t4)
     t5 = t4 + q[4]
     c5, s5 = math.cos(t5), math.sin(t5)
     v3x, v3y = c3 * bxb - s3 * byb, s3 * bxb + c3 * byb
-    bcx, bcy = bxb + mp[_C3X], byb + mp[_C3Y]
+    bcx, bcy = bxb + mp[MP.c3x], byb + mp[MP.c3y]
     r3x, r3y = c3 * bcx - s3 * bcy, s3 * bcx + c3 * bcy
-    v4x, v4y = mp[_A4] * c4, mp[_A4] * s4
-    w4x = v4x + c4 * mp[_C4X] - s4 * mp[_C4Y]
-    w4y = v4y + s4 * mp[_C4X] + c4 * mp[_C4Y]
-    v5x, v5y = mp[_A5] * c5, mp[_A5] * s5
-    w5x = v5x + c5 * mp[_C5X] - s5 * mp[_C5Y]
-    w5y = v5y + s5 * mp[_C5X] + c5 * mp[_C5Y]
+    v4x, v4y = mp[MP.a4] * c4, mp[MP.a4] * s4
+    w4x = v4x + c4 * mp[MP.c4x] - s4 * mp[MP.c4y]
+    w4y = v4y + s4 * mp[MP.c4x] + c4 * mp[MP.c4y]
+    v5x, v5y = mp[MP.a5] * c5, mp[MP.a5] * s5
+    w5x = v5x + c5 * mp[MP.c5x] - s5 * mp[MP.c5y]
+    w5y = v5y + s5 * mp[MP.c5x] + c5 * mp[MP.c5y]
     return v3x, v3y, r3x, r3y, v4x, v4y, w4x, w4y, v5x, v5y, w5x, w5y
 
 
@@ -88,19 +99,19 @@ def dynamics_terms(mp, q, qd, phase, M, h):
     om5 = om4 + qd[4]
     o3, o4, o5 = om3 * om3, om4 * om4, om5 * om5
     v3x, v3y, r3x, r3y, v4x, v4y, w4x, w4y, v5x, v5y, w5x, w5y = _link_vectors(mp, q, phase)
-    g = mp[_G]
+    g = mp[MP.g]
     for i in range(5):
         h[i] = 0.0
         for j in range(5):
             M[i, j] = 0.0
-    _add_point(M, h, mp[_M3], mp[_I3], 3, r3x, r3y, 0.0, 0.0, 0.0, 0.0,
+    _add_point(M, h, mp[MP.m3], mp[MP.i3], 3, r3x, r3y, 0.0, 0.0, 0.0, 0.0,
                -o3 * r3x, -o3 * r3y, g)  # fmt: skip
-    _add_point(M, h, mp[_M4], mp[_I4], 4, v3x + w4x, v3y + w4y, w4x, w4y, 0.0, 0.0,
+    _add_point(M, h, mp[MP.m4], mp[MP.i4], 4, v3x + w4x, v3y + w4y, w4x, w4y, 0.0, 0.0,
                -o3 * v3x - o4 * w4x, -o3 * v3y - o4 * w4y, g)  # fmt: skip
-    _add_point(M, h, mp[_M5], mp[_I5], 5,
+    _add_point(M, h, mp[MP.m5], mp[MP.i5], 5,
                v3x + v4x + w5x, v3y + v4y + w5y, v4x + w5x, v4y + w5y, w5x, w5y,
                -o3 * v3x - o4 * v4x - o5 * w5x, -o3 * v3y - o4 * v4y - o5 * w5y, g)  # fmt: skip
-    _add_point(M, h, mp[_MPAY], 0.0, 5,
+    _add_point(M, h, mp[MP.mpay], 0.0, 5,
                v3x + v4x + v5x, v3y + v4y + v5y, v4x + v5x, v4y + v5y, v5x, v5y,
                -o3 * v3x - o4 * v4x - o5 * v5x, -o3 * v3y - o4 * v4y - o5 * v5y, g)  # fmt: skip
     for i in range(5):
@@ -126,25 +137,26 @@ def suspension(mp, q, qd, phase, tau_s, edges):
     """Suspension generalized forces of eq. (3) with exact edge heights.
 
     Writes ``tau_s`` (5,) = ∂V/∂q + ∂R/∂q̇ restricted to the unilateral springs, i.e.
-    ``-Σ F_e ∂y_e/∂q``, and ``edges`` (4,) = (y_rear, y_front, F_rear, F_front) [m, m, N, N].
+    ``-Σ F_e ∂y_e/∂q``, and ``edges`` (4,), indexed by :class:`EdgeLoad` [m, m, N, N].
     """
-    l3 = mp[_AR] + mp[_AF]
+    l3 = mp[MP.ar] + mp[MP.af]
     c3, s3 = math.cos(q[2]), math.sin(q[2])
-    x0 = mp[_X0]
+    x0 = mp[MP.x0]
     if phase == 1:
         yr, ydr = q[1], qd[1]
         yf, ydf = q[1] + l3 * s3, qd[1] + l3 * c3 * qd[2]
     else:
         yf, ydf = q[1], qd[1]
         yr, ydr = q[1] - l3 * s3, qd[1] - l3 * c3 * qd[2]
-    fr = edge_force(yr, ydr, mp[_K1], mp[_B1], x0)
-    ff = edge_force(yf, ydf, mp[_K2], mp[_B2], x0)
+    fr = edge_force(yr, ydr, mp[MP.k1], mp[MP.b1], x0)
+    ff = edge_force(yf, ydf, mp[MP.k2], mp[MP.b2], x0)
     tau_s[0] = 0.0
     tau_s[1] = -(fr + ff)
     tau_s[2] = -ff * l3 * c3 if phase == 1 else fr * l3 * c3
     tau_s[3] = 0.0
     tau_s[4] = 0.0
-    edges[0], edges[1], edges[2], edges[3] = yr, yf, fr, ff
+    edges[EdgeLoad.Y_REAR], edges[EdgeLoad.Y_FRONT] = yr, yf
+    edges[EdgeLoad.F_REAR], edges[EdgeLoad.F_FRONT] = fr, ff
 
 
 SOLVE_WORK = 30
@@ -265,25 +277,29 @@ def body_state(mp, q, qd, qdd, phase, pos, acc, alpha):
 
 @njit
 def edge_points(mp, q, phase, out):
-    """World positions of the rear edge A and front edge B on the base: ``out`` (2,2) [m]."""
-    l3 = mp[_AR] + mp[_AF]
+    """World positions of the rear edge A and front edge B on the base: ``out`` (2,2) [m].
+
+    Rows by :class:`Edge`, columns x, y in W.
+    """
+    l3 = mp[MP.ar] + mp[MP.af]
     c3, s3 = math.cos(q[2]), math.sin(q[2])
+    a, b = Edge.REAR, Edge.FRONT
     if phase == 1:
-        out[0, 0], out[0, 1] = q[0], q[1]
-        out[1, 0], out[1, 1] = q[0] + l3 * c3, q[1] + l3 * s3
+        out[a, 0], out[a, 1] = q[0], q[1]
+        out[b, 0], out[b, 1] = q[0] + l3 * c3, q[1] + l3 * s3
     else:
-        out[1, 0], out[1, 1] = q[0], q[1]
-        out[0, 0], out[0, 1] = q[0] - l3 * c3, q[1] - l3 * s3
+        out[b, 0], out[b, 1] = q[0], q[1]
+        out[a, 0], out[a, 1] = q[0] - l3 * c3, q[1] - l3 * s3
 
 
 def body_masses(mp: np.ndarray) -> np.ndarray:
     """Masses of base, boom, stick and payload [kg] in the order of :func:`body_state`."""
-    return np.array([mp[_M3], mp[_M4], mp[_M5], mp[_MPAY]])
+    return np.array([mp[MP.m3], mp[MP.m4], mp[MP.m5], mp[MP.mpay]])
 
 
 def body_inertias(mp: np.ndarray) -> np.ndarray:
     """Centroidal moments of inertia [kg·m²] in the order of :func:`body_state`."""
-    return np.array([mp[_I3], mp[_I4], mp[_I5], 0.0])
+    return np.array([mp[MP.i3], mp[MP.i4], mp[MP.i5], 0.0])
 
 
 @njit

@@ -17,18 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tipover_core.integrator import NY
-from tipover_core.rollout import (
-    N_RESULT,
-    R_LIFT_EDGE,
-    R_MAX_LIFT,
-    R_MIN_MARGIN,
-    R_PEAK_PITCH,
-    R_STEPS,
-    R_T_LIFTOFF,
-    R_T_NO_RETURN,
-    rollout_batch,
-    rollout_kernel,
-)
+from tipover_core.rollout import N_RESULT, RolloutIndex, rollout_batch, rollout_kernel
 
 BRANCH_NONE, BRANCH_HOLD, BRANCH_STOP = 0, 1, 2
 """Branch codes (mirror the ROS message constants)."""
@@ -49,9 +38,15 @@ class BranchResult:
     @classmethod
     def from_array(cls, r: np.ndarray) -> BranchResult:
         """From the kernel's result array."""
-        return cls(float(r[R_MIN_MARGIN]), float(r[R_T_LIFTOFF]), float(r[R_T_NO_RETURN]),
-                   float(r[R_PEAK_PITCH]), int(r[R_LIFT_EDGE]), float(r[R_MAX_LIFT]),
-                   int(r[R_STEPS]))  # fmt: skip
+        return cls(
+            min_margin=float(r[RolloutIndex.MIN_MARGIN]),
+            time_to_liftoff=float(r[RolloutIndex.T_LIFTOFF]),
+            time_to_no_return=float(r[RolloutIndex.T_NO_RETURN]),
+            peak_pitch=float(r[RolloutIndex.PEAK_PITCH]),
+            lifted_edge=int(r[RolloutIndex.LIFT_EDGE]),
+            max_lift=float(r[RolloutIndex.MAX_LIFT]),
+            steps=int(r[RolloutIndex.STEPS]),
+        )
 
     def badness(self) -> tuple[float, float, float, float]:
         """Sort key: earlier no-return, larger rotation, higher lift, lower margin is worse."""

@@ -13,13 +13,15 @@ every step, scores the predicted state:
 * the pitch of largest magnitude (signed, q3, nose up positive);
 * the largest height of an edge above the springs' natural length.
 
-The result is a flat array indexed by ``R_*``. Nothing here allocates per step: the work
-arrays are made once per rollout.
+The result is a flat array indexed by :class:`RolloutIndex`. Nothing here allocates per step:
+the work arrays are made once per rollout.
 """
 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -29,44 +31,41 @@ from tipover_core.dopri import MIN_STEP, dp5_attempt, dp5_dense, new_dp5_workspa
 from tipover_core.integrator import deriv_hold, new_workspace
 from tipover_core.params import MP
 from tipover_core.phases import switch_phase
-from tipover_core.planar import body_positions, edge_points
+from tipover_core.planar import Edge, body_positions, edge_points
+from tipover_core.stability import static_moment_margins
 
-(R_MIN_MARGIN, R_T_LIFTOFF, R_T_NO_RETURN, R_PEAK_PITCH, R_LIFT_EDGE, R_T_MIN_MARGIN, R_MAX_LIFT,
- R_STEPS) = range(8)  # fmt: skip
-N_RESULT = 8
-"""Rollout result layout: min margin fraction [1], time to lift-off [s] (inf if none), time to
-the point of no return [s] (inf if none), peak pitch q3 [rad], lifted edge (0 none, 1 rear,
-2 front), time of the minimum margin [s], largest height of an edge above the springs'
-natural length [m] (0 if none lifts), number of integration steps taken."""
 
-_M3, _M4, _M5, _MPAY, _X0 = MP.m3, MP.m4, MP.m5, MP.mpay, MP.x0
+class RolloutIndex(IntEnum):
+    """Position of each score in the result array written by :func:`rollout_kernel`."""
+
+    MIN_MARGIN = 0  # min static moment-margin fraction over the horizon [1]
+    T_LIFTOFF = 1  # time to lift-off [s], inf if none
+    T_NO_RETURN = 2  # time to the point of no return [s], inf if none
+    PEAK_PITCH = 3  # pitch q3 of largest magnitude [rad]
+    LIFT_EDGE = 4  # lifted edge: 0 none, 1 rear, 2 front
+    T_MIN_MARGIN = 5  # time of the minimum margin [s]
+    MAX_LIFT = 6  # largest height of an edge above the springs' natural length [m], 0 if none
+    STEPS = 7  # number of integration steps taken
+
+
+N_RESULT = len(RolloutIndex)
+"""Length of the result array of :func:`rollout_kernel`."""
 
 
 @njit
 def moment_fractions(mp, q, phase, pos, edges):
-    """Static moment-margin fractions ``(front, rear)`` at ``q`` (see stability.py).
+    """Static moment-margin fractions ``(front, rear)`` at ``q`` [1].
 
-    Also the total mass centre's x and the edges' x [m, W]. ``pos`` (4, 2) and ``edges``
-    (2, 2) are the caller's work arrays, so that scoring a step allocates nothing.
+    Measure 1 of :mod:`tipover_core.stability`, by its own definition
+    (:func:`tipover_core.stability.static_moment_margins`). Also the total mass centre's x and
+    the edges' x [m, W]. ``pos`` (4, 2) and ``edges`` (2, 2) are the caller's work arrays, so
+    that scoring a step allocates nothing.
     """
     body_positions(mp, q, phase, pos)
     edge_points(mp, q, phase, edges)
-    xa, xb = edges[0, 0], edges[1, 0]
-    m = (mp[_M3], mp[_M4], mp[_M5], mp[_MPAY])
-    mom_f = 0.0
-    res_f = 0.0
-    mom_r = 0.0
-    res_r = 0.0
-    for b in range(4):
-        x = pos[b, 0]
-        mom_f += m[b] * (xb - x)
-        mom_r += m[b] * (x - xa)
-        if x < xb:
-            res_f += m[b] * (xb - x)
-        if x > xa:
-            res_r += m[b] * (x - xa)
-    ff = mom_f / res_f if res_f > 0.0 else (0.0 if mom_f == 0.0 else -math.inf)
-    fr = mom_r / res_r if res_r > 0.0 else (0.0 if mom_r == 0.0 else -math.inf)
+    xa, xb = edges[Edge.REAR, 0], edges[Edge.FRONT, 0]
+    m = (mp[MP.m3], mp[MP.m4], mp[MP.m5], mp[MP.mpay])
+    _, _, ff, fr = static_moment_margins(m, pos, xa, xb, 1.0)
     return (
         ff,
         fr,
@@ -81,6 +80,26 @@ _G_REAR, _G_FRONT, _G_FWD, _G_BACK, _G_FELL = range(5)
 """Event functions: rear / front edge height above x0 [m], total mass centre beyond the front
 edge / behind the rear edge [m], pitch magnitude beyond ``max_pitch`` [rad]."""
 
+
+class _Crossings(NamedTuple):
+    """The event functions scored after each step, each crossing zero upwards [m, m, m, rad]."""
+
+    front: float  # front edge height above x0 (_G_FRONT)
+    forward: float  # total mass centre beyond the front edge (_G_FWD)
+    back: float  # total mass centre behind the rear edge (_G_BACK)
+    fell: float  # pitch magnitude beyond max_pitch (_G_FELL)
+
+
+class _Step(NamedTuple):
+    """The last step, for timing an event within it."""
+
+    t: float  # its end [s]
+    t_prev: float  # its start [s]
+    h: float  # the length attempted [s]
+    theta_end: float  # the fraction of it taken (< 1: cut at a pivot switch) [1]
+    phase: int  # the phase it ran in
+
+
 _THETA_TOL = 1e-8
 """Events are located to this fraction of their step (well below 1 µs)."""
 
@@ -90,10 +109,10 @@ def _event_value(kind, mp, y, phase, pos, edges, x0, max_pitch):
     """The event function ``kind`` (``_G_*``) at state ``y`` in ``phase``."""
     if kind == _G_REAR:  # checked after every step: the edges alone, not the bodies
         edge_points(mp, y[0:5], phase, edges)
-        return edges[0, 1] - x0
+        return edges[Edge.REAR, 1] - x0
     _, _, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
     if kind == _G_FRONT:
-        return edges[1, 1] - x0
+        return edges[Edge.FRONT, 1] - x0
     if kind == _G_FWD:
         return xc - xb
     if kind == _G_BACK:
@@ -136,15 +155,14 @@ def _locate(kind, sign, mp, y, h, ks, theta_end, g0, g1, phase, yd, pos, edges, 
 def _when(kind, g0, g1, step, mp, yp, ks, yd, pos, edges, x0, max_pitch):
     """Time [s] at which the last step took event ``kind`` from ``g0 < 0`` to ``g1 ≥ 0``.
 
-    ``step`` is ``(t, t_prev, h, theta_end, phase)`` of the step from ``yp``; its end ``t``
-    if it did not cross (``g0 = -inf``: no step yet, the state is the start).
+    ``step`` (:class:`_Step`) is the step from ``yp``; its end ``step.t`` if it did not
+    cross (``g0 = -inf``: no step yet, the state is the start).
     """
-    t, t_prev, h, theta_end, phase = step
     if g0 < 0.0 <= g1 and not math.isinf(g0):
-        theta = _locate(kind, 1.0, mp, yp, h, ks, theta_end, g0, g1, phase, yd, pos, edges,
-                        x0, max_pitch)  # fmt: skip
-        return t_prev + theta * h
-    return t
+        theta = _locate(kind, 1.0, mp, yp, step.h, ks, step.theta_end, g0, g1, step.phase, yd,
+                        pos, edges, x0, max_pitch)  # fmt: skip
+        return step.t_prev + theta * step.h
+    return step.t
 
 
 @njit
@@ -169,69 +187,69 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
     edges = np.empty((2, 2))
     ws = new_workspace()
     ks = new_dp5_workspace()
-    x0 = mp[_X0]
-    out[R_MIN_MARGIN] = math.inf
-    out[R_T_LIFTOFF] = math.inf
-    out[R_T_NO_RETURN] = math.inf
-    out[R_PEAK_PITCH] = y[2]
-    out[R_LIFT_EDGE] = 0.0
-    out[R_T_MIN_MARGIN] = 0.0
-    out[R_MAX_LIFT] = 0.0
-    out[R_STEPS] = 0.0
-    deriv_hold(mp, hp, y, phase, u, ks[0], ws)
+    x0 = mp[MP.x0]
+    out[RolloutIndex.MIN_MARGIN] = math.inf
+    out[RolloutIndex.T_LIFTOFF] = math.inf
+    out[RolloutIndex.T_NO_RETURN] = math.inf
+    out[RolloutIndex.PEAK_PITCH] = y[2]
+    out[RolloutIndex.LIFT_EDGE] = 0.0
+    out[RolloutIndex.T_MIN_MARGIN] = 0.0
+    out[RolloutIndex.MAX_LIFT] = 0.0
+    out[RolloutIndex.STEPS] = 0.0
+    deriv_hold(mp, hp, y, phase, u, ks.k1, ws)
     t = 0.0
     h = max_step
     # the last step: start time, length attempted, fraction of it taken, phase it ran in
     t_prev, h_step, theta_end, step_phase = 0.0, 0.0, 1.0, phase
-    # the event functions at the last step's start: front edge, mass centre beyond the front
-    # edge, behind the rear edge, pitch beyond max_pitch (-inf: no step yet)
-    g_last = (-math.inf, -math.inf, -math.inf, -math.inf)
+    # the event functions at the last step's start (-inf: no step yet)
+    g_last = _Crossings(-math.inf, -math.inf, -math.inf, -math.inf)
     while True:
         ff, fr, xc, xa, xb = moment_fractions(mp, y[0:5], phase, pos, edges)
-        if abs(y[2]) > abs(out[R_PEAK_PITCH]):
-            out[R_PEAK_PITCH] = y[2]
+        if abs(y[2]) > abs(out[RolloutIndex.PEAK_PITCH]):
+            out[RolloutIndex.PEAK_PITCH] = y[2]
         frac = ff if ff < fr else fr
-        if frac < out[R_MIN_MARGIN]:
-            out[R_MIN_MARGIN] = frac
-            out[R_T_MIN_MARGIN] = t
-        lift = max(edges[0, 1], edges[1, 1]) - x0
-        if lift > out[R_MAX_LIFT]:
-            out[R_MAX_LIFT] = lift
-        g = (edges[1, 1] - x0, xc - xb, xa - xc, abs(y[2]) - max_pitch)
-        step = (t, t_prev, h_step, theta_end, step_phase)
-        fell = g[3] > 0.0
-        front_up = phase == 1 and g[0] > 0.0
+        if frac < out[RolloutIndex.MIN_MARGIN]:
+            out[RolloutIndex.MIN_MARGIN] = frac
+            out[RolloutIndex.T_MIN_MARGIN] = t
+        lift = max(edges[Edge.REAR, 1], edges[Edge.FRONT, 1]) - x0
+        if lift > out[RolloutIndex.MAX_LIFT]:
+            out[RolloutIndex.MAX_LIFT] = lift
+        g = _Crossings(edges[Edge.FRONT, 1] - x0, xc - xb, xa - xc, abs(y[2]) - max_pitch)
+        step = _Step(t, t_prev, h_step, theta_end, step_phase)
+        fell = g.fell > 0.0
+        front_up = phase == 1 and g.front > 0.0
         t_lift = math.inf
         if phase == 2:
             t_lift = t  # the rear edge is up: since this step's located switch, or from t = 0
         elif front_up:
-            t_lift = _when(_G_FRONT, g_last[0], g[0], step, mp, yp, ks, yd, pos, edges, x0,
+            t_lift = _when(_G_FRONT, g_last.front, g.front, step, mp, yp, ks, yd, pos, edges, x0,
                            max_pitch)  # fmt: skip
-        if math.isinf(out[R_T_LIFTOFF]) and not math.isinf(t_lift):
-            out[R_T_LIFTOFF] = t_lift
-            out[R_LIFT_EDGE] = 1.0 if phase == 2 else 2.0
-        if math.isinf(out[R_T_NO_RETURN]):
+        if math.isinf(out[RolloutIndex.T_LIFTOFF]) and not math.isinf(t_lift):
+            out[RolloutIndex.T_LIFTOFF] = t_lift
+            out[RolloutIndex.LIFT_EDGE] = 1.0 if phase == 2 else 2.0
+        if math.isinf(out[RolloutIndex.T_NO_RETURN]):
             if fell:
-                out[R_T_NO_RETURN] = _when(_G_FELL, g_last[3], g[3], step, mp, yp, ks, yd, pos,
-                                           edges, x0, max_pitch)  # fmt: skip
-            elif phase == 2 and g[1] > 0.0:
-                beyond = _when(_G_FWD, g_last[1], g[1], step, mp, yp, ks, yd, pos, edges, x0,
+                out[RolloutIndex.T_NO_RETURN] = _when(_G_FELL, g_last.fell, g.fell, step, mp, yp,
+                                                      ks, yd, pos, edges, x0,
+                                                      max_pitch)  # fmt: skip
+            elif phase == 2 and g.forward > 0.0:
+                beyond = _when(_G_FWD, g_last.forward, g.forward, step, mp, yp, ks, yd, pos,
+                               edges, x0, max_pitch)  # fmt: skip
+                out[RolloutIndex.T_NO_RETURN] = max(t_lift, beyond)
+            elif front_up and g.back > 0.0:
+                beyond = _when(_G_BACK, g_last.back, g.back, step, mp, yp, ks, yd, pos, edges, x0,
                                max_pitch)  # fmt: skip
-                out[R_T_NO_RETURN] = max(t_lift, beyond)
-            elif front_up and g[2] > 0.0:
-                beyond = _when(_G_BACK, g_last[2], g[2], step, mp, yp, ks, yd, pos, edges, x0,
-                               max_pitch)  # fmt: skip
-                out[R_T_NO_RETURN] = max(t_lift, beyond)
+                out[RolloutIndex.T_NO_RETURN] = max(t_lift, beyond)
         if fell or t >= horizon:
             break
         g_last = g
-        if out[R_STEPS] > 0.0:
+        if out[RolloutIndex.STEPS] > 0.0:
             if phase != step_phase:
                 # new coordinates: the last step's final stage no longer applies
-                deriv_hold(mp, hp, y, phase, u, ks[0], ws)
+                deriv_hold(mp, hp, y, phase, u, ks.k1, ws)
             else:
                 for i in range(y.shape[0]):
-                    ks[0][i] = ks[6][i]  # first same as last
+                    ks.k1[i] = ks.k7[i]  # first same as last
         while True:
             h = min(h, horizon - t)
             err = dp5_attempt(mp, hp, y, phase, h, u, ws, ks, yn, rtol)
@@ -261,7 +279,7 @@ def rollout_kernel(mp, hp, y0, phase0, u, horizon, max_step, rtol, max_pitch, ou
         for i in range(y.shape[0]):
             yp[i] = y[i]
             y[i] = yn[i]
-        out[R_STEPS] += 1.0
+        out[RolloutIndex.STEPS] += 1.0
         if g1 > 0.0:
             phase, _ = switch_phase(mp, y[0:5], y[5:10], phase)
         h = next_step(h, err, True, max_step)

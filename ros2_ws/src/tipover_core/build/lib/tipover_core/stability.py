@@ -148,6 +148,46 @@ def _fraction(moment: float, restoring: float) -> float:
 
 
 @njit
+def static_moment_margins(
+    m: NDArray[np.float64] | tuple[float, ...],
+    p: NDArray[np.float64],
+    xa: float,
+    xb: float,
+    g: float,
+) -> tuple[float, float, float, float]:
+    """Static moment margins about the front edge B and the rear edge A (measure 1).
+
+    The one definition of measure 1: :func:`margins_kernel` and the rollouts' scoring
+    (:func:`tipover_core.rollout.moment_fractions`) both call it.
+
+    Args:
+        m: body masses, shape (n,) [kg], non-negative (an array or a tuple).
+        p: mass-centre positions in W, shape (n, 2) [m].
+        xa: x of the rear edge A in W [m].
+        xb: x of the front edge B in W [m].
+        g: weight per unit mass [m/s²]. The fractions do not depend on it; the rollouts pass
+            1 (moments in kg·m), which leaves their bits as they were before this was shared.
+
+    Returns:
+        ``(M_front, M_rear, fraction_front, fraction_rear)`` [N·m, N·m, 1, 1].
+    """
+    m_front = 0.0
+    r_front = 0.0
+    m_rear = 0.0
+    r_rear = 0.0
+    for i in range(len(m)):
+        wf = g * m[i] * (xb - p[i, 0])
+        m_front += wf
+        if wf > 0.0:
+            r_front += wf
+        wr = g * m[i] * (p[i, 0] - xa)
+        m_rear += wr
+        if wr > 0.0:
+            r_rear += wr
+    return m_front, m_rear, _fraction(m_front, r_front), _fraction(m_rear, r_rear)
+
+
+@njit
 def _force_angle(
     ex: float,
     ey: float,
@@ -219,10 +259,6 @@ def margins_kernel(
     fx = 0.0
     fy = 0.0
     n_o = 0.0
-    m_front = 0.0
-    r_front = 0.0
-    m_rear = 0.0
-    r_rear = 0.0
     for i in range(m.shape[0]):
         mi = m[i]
         xi = p[i, 0]
@@ -235,22 +271,13 @@ def margins_kernel(
         fx += fxi
         fy += fyi
         n_o += xi * fyi - yi * fxi - inertia[i] * alpha[i]
-        wf = g * mi * (xb - xi)
-        m_front += wf
-        if wf > 0.0:
-            r_front += wf
-        wr = g * mi * (xi - xa)
-        m_rear += wr
-        if wr > 0.0:
-            r_rear += wr
     xc = sx / mass
     yc = sy / mass
     weight = mass * g
 
+    m_front, m_rear, frac_front, frac_rear = static_moment_margins(m, p, xa, xb, g)
     out[MarginIndex.MOMENT_FRONT] = m_front
     out[MarginIndex.MOMENT_REAR] = m_rear
-    frac_front = _fraction(m_front, r_front)
-    frac_rear = _fraction(m_rear, r_rear)
     out[MarginIndex.MOMENT_FRACTION_FRONT] = frac_front
     out[MarginIndex.MOMENT_FRACTION_REAR] = frac_rear
     out[MarginIndex.MOMENT_FRACTION_MIN] = min(frac_front, frac_rear)
