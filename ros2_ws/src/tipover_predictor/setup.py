@@ -10,6 +10,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    # the operator view's page (tipover view), read with importlib.resources
+    package_data={"tipover_predictor.view": ["static/*.html", "static/*.js", "static/*.css"]},
     data_files=[
         # The ament index marker and package.xml make the package findable by ROS tools.
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

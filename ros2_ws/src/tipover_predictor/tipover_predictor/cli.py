@@ -7,6 +7,7 @@
     tipover sim [--ros-args ...]                         the simulator node alone
     tipover predict [--ros-args ...]                     the predictor node alone
     tipover play-scenario [--ros-args ...]               the scenario player alone
+    tipover view [--port 8080] [--host H] [--namespace NS]  operator view in a browser
     tipover simulate [SCENARIO] [--plot PNG]             a scenario offline, no DDS
     tipover quality [--quick]                            prediction-quality benchmark
     tipover report / sweep                               paper report, parameter studies
@@ -54,11 +55,13 @@ def _parser() -> argparse.ArgumentParser:
     from tipover_predictor.offline import add_offline_commands
     from tipover_predictor.quality import add_quality_command
     from tipover_predictor.studies import add_study_commands
+    from tipover_predictor.view import add_view_command
 
     add_bag_commands(commands)
     add_offline_commands(commands)
     add_quality_command(commands)
     add_study_commands(commands)
+    add_view_command(commands)
     return parser
 
 
