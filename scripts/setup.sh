@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up the tipover workspace from nothing but Python 3.11 and the package registries:
-#   1. Debian's cmake, g++, make and the Python headers (apt, only if missing);
+#   1. Debian's cmake, g++, make, the Python headers and chromium (for the operator view's
+#      browser tests: tests/integration/test_view.py) (apt, only if missing);
 #   2. .venv with the pinned wheels of requirements.txt / requirements-lock.txt, then the
 #      CMake path fix for the ROS wheels (scripts/fix_cmake_paths.py);
 #   3. a colcon build of ros2_ws into ros2_ws/{build,install,log}.
@@ -41,6 +42,8 @@ missing_system_packages() {
 sys.exit(not os.path.isfile(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' \
         || missing+=(python3-dev)
     "$python" -c 'import ensurepip, venv' 2>/dev/null || missing+=(python3-venv)
+    # The browser tests drive it over the DevTools protocol on a pipe: no chromium-driver.
+    command -v chromium >/dev/null || missing+=(chromium)
     echo "${missing[@]}"
 }
 

@@ -116,9 +116,14 @@ class Chromium:
         """Send one command to the page and return its result."""
         return self._call(method, self._session, **params)
 
-    def open(self, url: str) -> None:
-        """Navigate the page to ``url``."""
-        self.call("Page.navigate", url=url)
+    def open(self, url: str, timeout: float = 30.0) -> None:
+        """Navigate the page to ``url`` and wait until it has loaded."""
+        answer = self.call("Page.navigate", url=url)
+        if "errorText" in answer:
+            raise BrowserError(f"cannot load {url}: {answer['errorText']}")
+        loaded = f"location.href === {json.dumps(url)} && document.readyState === 'complete'"
+        if not self.wait_for(loaded, timeout):
+            raise BrowserError(f"{url} did not load within {timeout} s")
 
     def evaluate(self, expression: str) -> Any:
         """Evaluate a JavaScript expression in the page; its value (JSON-able)."""

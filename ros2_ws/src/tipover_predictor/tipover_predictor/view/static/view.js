@@ -24,11 +24,15 @@ function fixed(x, digits) {
   return x === null || x === undefined ? "\u2013" : x.toFixed(digits);
 }
 
-function timeText(t, spread, horizon) {
+function timeText(t, horizon) {
   // t [s]: null means +inf, none predicted within the horizon; 0 means now.
   if (t === null) return `none in ${fixed(horizon, 1)} s`;
   if (t === 0) return "now";
-  return `${fixed(t, 2)} s` + (spread ? ` \u00b1 ${fixed(spread / 2, 2)}` : "");
+  return `${fixed(t, 2)} s`;
+}
+
+function stampS(header) {
+  return header.stamp.sec + header.stamp.nanosec * 1e-9;
 }
 
 function staleReasons(now) {
@@ -86,12 +90,18 @@ function render() {
   if (stale) {
     $("reason").textContent = why.join("\n");
   } else {
+    // The alert's reason is that of the cycle that set the level, which may be older than
+    // the margin on screen: say how much older.
     const a = snap.alert;
-    $("reason").textContent = a && a.level === m.level ? a.reason : "";
+    const ago = a ? stampS(m.header) - stampS(a.header) : 0;
+    $("reason").textContent = a && a.level === m.level
+      ? a.reason + (ago >= 0.05 ? ` (${fixed(ago, 1)} s ago)` : "") : "";
   }
   if (m !== null) {
-    $("t-liftoff").textContent = timeText(m.time_to_liftoff, m.time_to_liftoff_spread, m.horizon);
-    $("t-noreturn").textContent = timeText(m.time_to_no_return, 0, m.horizon);
+    $("t-liftoff").textContent = timeText(m.time_to_liftoff, m.horizon);
+    $("t-liftoff-note").textContent = m.time_to_liftoff_spread
+      ? `spread ${fixed(m.time_to_liftoff_spread, 2)} s over the payload hypotheses` : "";
+    $("t-noreturn").textContent = timeText(m.time_to_no_return, m.horizon);
     $("min-margin").textContent = fixed(m.predicted_min_margin, 2);
     $("min-margin-note").textContent =
       `spread ${fixed(m.predicted_min_margin_spread, 2)} over the payload hypotheses`;
@@ -103,7 +113,8 @@ function render() {
     $("payload").textContent =
       `${fixed(m.payload_mass, 0)} \u00b1 ${fixed(m.payload_mass_std, 0)} kg`;
     const peak = m.predicted_peak_pitch;
-    $("peak-pitch").textContent = peak === null ? "" : `${fixed((peak * 180) / Math.PI, 1)}\u00b0`;
+    $("peak-pitch").textContent =
+      peak === null || stale ? "" : `${fixed((peak * 180) / Math.PI, 1)}\u00b0`;
   }
   drawSide(snap ? snap.side_view : null, !stale);
   const age = snap && snap.margin_age_s !== null ? `${fixed(snap.margin_age_s, 2)} s` : "\u2013";

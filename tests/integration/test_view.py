@@ -1,0 +1,131 @@
+"""``tipover view`` in a real headless browser (Debian's Chromium) beside the running nodes.
+
+Simulator, predictor, scenario player and the view run as processes on this run's domain; the
+page is loaded in Chromium (``tests/chromium.py``) and read from its DOM: what the operator
+sees. Waits poll with generous timeouts and then check the state; the time the page took to
+show STALE is printed, not asserted (run with ``-s`` to see it).
+
+With ``TIPOVER_VIEW_SCREENSHOT=PATH`` the first test also saves the page, mid-lift, as a PNG
+(``scripts/screenshot_view.sh`` makes ``docs/operator_view.png`` that way).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+from pathlib import Path
+
+import pytest
+from chromium import Chromium, chromium_path
+
+from tipover_core.alerts import AlertLevel
+from tipover_core.scenarios import load_scenario
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+READY_TIMEOUT_S = 120.0  # first valid margin on the page (numba compiles on a cold cache)
+STALE_TIMEOUT_S = 10.0  # generous: the page's rule is 0.5 s
+SCENARIO = "pick_and_place"  # lifts the rear edge: the page goes OK -> WARNING -> DANGER
+
+# What the operator sees, read from the DOM (the body's data attributes carry the raw values
+# of the margin on screen, so they can be matched to the published message).
+PAGE = """({
+  level: document.getElementById("level").textContent,
+  reason: document.getElementById("reason").textContent,
+  minMarginText: document.getElementById("min-margin").textContent,
+  bodyLevel: document.body.dataset.level,
+  stamp: document.body.dataset.stamp || null,
+  minMargin: document.body.dataset.minMargin || null,
+})"""
+
+
+@pytest.fixture
+def browser(tmp_path: Path):
+    if chromium_path() is None:
+        message = "chromium not installed (scripts/setup.sh installs it)"
+        if os.environ.get("TIPOVER_REQUIRE_ROS") == "1":
+            pytest.fail(message)
+        pytest.skip(message)
+    (tmp_path / "profile").mkdir()
+    b = Chromium(tmp_path / "profile", tmp_path / "chromium.log")
+    try:
+        yield b
+    finally:
+        b.close()
+
+
+def _start_view(launch) -> str:
+    """Start ``tipover view`` on a free port; its URL once it serves."""
+    proc = launch.start("view", "tipover_predictor", "view", "--port", "0")
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and proc.poll() is None:
+        found = re.search(r"tipover view: (http://\S+)", launch.log("view"))
+        if found:
+            return found.group(1)
+        time.sleep(0.1)
+    raise AssertionError(f"tipover view did not start\n{launch.logs()}")
+
+
+def _stamp_ns(msg) -> str:
+    return str(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+
+def test_without_a_predictor_the_page_shows_stale_and_why(launch, browser):
+    browser.open(_start_view(launch))
+    page = browser.wait_for(f"(p => p.reason.includes('no margin') && p)({PAGE})", 30.0)
+    assert page is not None, f"{browser.evaluate(PAGE)}\n{launch.logs()}"
+    assert page["level"] == page["bodyLevel"] == "STALE"
+    assert "no margin received yet" in page["reason"]
+
+
+def test_the_page_follows_the_predictor_and_shows_stale_when_it_stops(launch, probe, browser):
+    from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_ros import qos
+
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)
+    launch.start("predictor", "tipover_predictor.predictor_node")
+    browser.open(_start_view(launch))
+    ready = browser.wait_for(f"({PAGE}).level !== 'STALE'", READY_TIMEOUT_S)
+    assert ready, f"the page never left STALE: {browser.evaluate(PAGE)}\n{launch.logs()}"
+
+    # Follow the lift: sample the page until it shows DANGER (or the scenario is over).
+    launch.start("player", "tipover_sim.scenario_player", scenario=SCENARIO)
+    seen = []
+    deadline = time.monotonic() + load_scenario(SCENARIO).duration + 30.0
+    while time.monotonic() < deadline:
+        probe.spin_for(0.1)
+        seen.append(browser.evaluate(PAGE))
+        if seen[-1]["level"] == "DANGER":
+            break
+    if os.environ.get("TIPOVER_VIEW_SCREENSHOT"):
+        browser.screenshot(Path(os.environ["TIPOVER_VIEW_SCREENSHOT"]))
+    probe.spin_for(0.5)  # the margins the page showed last are in the probe too
+
+    published = {_stamp_ns(m): m for _, m in margins}
+    shown = [p for p in seen if p["level"] != "STALE"]
+    levels = [p["level"] for p in shown]
+    print(f"\npage levels: {sorted(set(levels))} over {len(shown)} samples of {len(seen)}")
+    assert {"WARNING", "DANGER"} & set(levels), f"the page never warned: {seen[-3:]}"
+    assert len({p["stamp"] for p in shown}) > 10, "the page did not update"
+    for p in shown:  # every value on screen is one the predictor published
+        msg = published.get(p["stamp"])
+        assert msg is not None, f"the page shows a margin never published: {p}"
+        assert p["level"] == AlertLevel(msg.level).name
+        assert float(p["minMargin"]) == msg.predicted_min_margin
+        assert abs(float(p["minMarginText"]) - msg.predicted_min_margin) <= 0.005 + 1e-9
+
+    # The predictor dies: the page must turn STALE (grey), with the reason.
+    launch.procs["predictor"].kill()
+    killed = time.monotonic()
+    page = browser.wait_for(f"(p => p.level === 'STALE' && p)({PAGE})", STALE_TIMEOUT_S)
+    print(f"page STALE {time.monotonic() - killed:.2f} s after the predictor was killed")
+    assert page is not None, f"still {browser.evaluate(PAGE)} after the predictor died"
+    assert page["bodyLevel"] == "STALE"
+    assert "no new margin" in page["reason"] or "no margin for" in page["reason"], page
+
+    # The view server dies too: the page says the stream is lost, still STALE.
+    launch.procs["view"].kill()
+    page = browser.wait_for(f"(p => p.reason.includes('stream') && p)({PAGE})", STALE_TIMEOUT_S)
+    assert page is not None and page["level"] == "STALE", browser.evaluate(PAGE)
