@@ -8,8 +8,10 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${1:-$ROOT/docs/operator_view.png}"
 cd "$ROOT"
+set +u  # the colcon overlay's setup reads unset variables
 # shellcheck source=/dev/null
 source scripts/env.sh
+set -u
 TIPOVER_VIEW_SCREENSHOT="$(realpath -m "$OUT")" TIPOVER_REQUIRE_ROS=1 python -m pytest \
     tests/integration/test_view.py -k follows_the_predictor -q -p no:cacheprovider
 echo "screenshot: $OUT"

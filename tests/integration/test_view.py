@@ -5,8 +5,9 @@ page is loaded in Chromium (``tests/chromium.py``) and read from its DOM: what t
 sees. Waits poll with generous timeouts and then check the state; the time the page took to
 show STALE is printed, not asserted (run with ``-s`` to see it).
 
-With ``TIPOVER_VIEW_SCREENSHOT=PATH`` the first test also saves the page, mid-lift, as a PNG
-(``scripts/screenshot_view.sh`` makes ``docs/operator_view.png`` that way).
+With ``TIPOVER_VIEW_SCREENSHOT=PATH`` the test that follows the predictor also saves the page as a PNG
+(``scripts/screenshot_view.sh`` makes ``docs/operator_view.png`` that way), once the rear edge
+has lifted by ``SCREENSHOT_LIFT_M``.
 """
 
 from __future__ import annotations
@@ -14,18 +15,21 @@ from __future__ import annotations
 import os
 import re
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import pytest
 from chromium import Chromium, chromium_path
 
 from tipover_core.alerts import AlertLevel
+from tipover_core.model import LogLoaderModel
 from tipover_core.scenarios import load_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 READY_TIMEOUT_S = 120.0  # first valid margin on the page (numba compiles on a cold cache)
 STALE_TIMEOUT_S = 10.0  # generous: the page's rule is 0.5 s
+SCREENSHOT_LIFT_M = 0.05  # the screenshot waits for the rear edge this high above rest [m]
 SCENARIO = "pick_and_place"  # lifts the rear edge: the page goes OK -> WARNING -> DANGER
 
 # What the operator sees, read from the DOM (the body's data attributes carry the raw values
@@ -80,10 +84,12 @@ def test_without_a_predictor_the_page_shows_stale_and_why(launch, browser):
 
 
 def test_the_page_follows_the_predictor_and_shows_stale_when_it_stops(launch, probe, browser):
-    from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_msgs_sim.msg import BaseState, StabilityMargin
     from tipover_ros import qos
 
     margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    bases = probe.record(BaseState, "/base/state", qos.STATE)
+    x0 = LogLoaderModel().params.suspension.natural_length
     launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)
     launch.start("predictor", "tipover_predictor.predictor_node")
     browser.open(_start_view(launch))
@@ -99,31 +105,39 @@ def test_the_page_follows_the_predictor_and_shows_stale_when_it_stops(launch, pr
         seen.append(browser.evaluate(PAGE))
         if seen[-1]["level"] == "DANGER":
             break
-    if os.environ.get("TIPOVER_VIEW_SCREENSHOT"):
+    if os.environ.get("TIPOVER_VIEW_SCREENSHOT"):  # mid-lift: the rear edge 5 cm up
+        lifted = x0 + SCREENSHOT_LIFT_M
+        probe.spin_until(lambda: bases and bases[-1][1].rear_edge_height > lifted, 5.0)
         browser.screenshot(Path(os.environ["TIPOVER_VIEW_SCREENSHOT"]))
     probe.spin_for(0.5)  # the margins the page showed last are in the probe too
 
-    published = {_stamp_ns(m): m for _, m in margins}
+    published = defaultdict(list)  # a STALE cycle may repeat the stamp of the last valid one
+    for _, m in margins:
+        published[_stamp_ns(m)].append(m)
     shown = [p for p in seen if p["level"] != "STALE"]
     levels = [p["level"] for p in shown]
     print(f"\npage levels: {sorted(set(levels))} over {len(shown)} samples of {len(seen)}")
     assert {"WARNING", "DANGER"} & set(levels), f"the page never warned: {seen[-3:]}"
     assert len({p["stamp"] for p in shown}) > 10, "the page did not update"
     for p in shown:  # every value on screen is one the predictor published
-        msg = published.get(p["stamp"])
-        assert msg is not None, f"the page shows a margin never published: {p}"
-        assert p["level"] == AlertLevel(msg.level).name
-        assert float(p["minMargin"]) == msg.predicted_min_margin
-        assert abs(float(p["minMarginText"]) - msg.predicted_min_margin) <= 0.005 + 1e-9
+        same = [
+            m
+            for m in published[p["stamp"]]
+            if p["level"] == AlertLevel(m.level).name
+            and float(p["minMargin"]) == m.predicted_min_margin
+        ]
+        assert same, f"the page shows a margin never published: {p}, {published[p['stamp']]}"
+        assert abs(float(p["minMarginText"]) - same[0].predicted_min_margin) <= 0.005 + 1e-9
 
-    # The predictor dies: the page must turn STALE (grey), with the reason.
+    # The predictor dies: the page must turn STALE (grey) because no margin comes any more (it
+    # may show STALE before, when the loaded machine starves the predictor: not the point).
     launch.procs["predictor"].kill()
     killed = time.monotonic()
-    page = browser.wait_for(f"(p => p.level === 'STALE' && p)({PAGE})", STALE_TIMEOUT_S)
-    print(f"page STALE {time.monotonic() - killed:.2f} s after the predictor was killed")
+    silent = "p.reason.includes('no new margin') || p.reason.includes('no margin for')"
+    page = browser.wait_for(f"(p => ({silent}) && p)({PAGE})", STALE_TIMEOUT_S)
+    print(f"page STALE for no margin {time.monotonic() - killed:.2f} s after the kill")
     assert page is not None, f"still {browser.evaluate(PAGE)} after the predictor died"
-    assert page["bodyLevel"] == "STALE"
-    assert "no new margin" in page["reason"] or "no margin for" in page["reason"], page
+    assert page["level"] == page["bodyLevel"] == "STALE"
 
     # The view server dies too: the page says the stream is lost, still STALE.
     launch.procs["view"].kill()
