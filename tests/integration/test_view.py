@@ -5,16 +5,18 @@ page is loaded in Chromium (``tests/chromium.py``) and read from its DOM: what t
 sees. Waits poll with generous timeouts and then check the state; the time the page took to
 show STALE is printed, not asserted (run with ``-s`` to see it).
 
-With ``TIPOVER_VIEW_SCREENSHOT=PATH`` the test that follows the predictor also saves the page as a PNG
-(``scripts/screenshot_view.sh`` makes ``docs/operator_view.png`` that way), once the rear edge
-has lifted by ``SCREENSHOT_LIFT_M``.
+With ``TIPOVER_VIEW_SCREENSHOT=PATH`` the test that follows the predictor also saves the page
+as a PNG once the rear edge has lifted by ``SCREENSHOT_LIFT_M`` (``scripts/screenshot_view.sh``
+makes ``docs/operator_view.png`` that way).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import time
+import urllib.request
 from collections import defaultdict
 from pathlib import Path
 
@@ -59,9 +61,9 @@ def browser(tmp_path: Path):
         b.close()
 
 
-def _start_view(launch) -> str:
-    """Start ``tipover view`` on a free port; its URL once it serves."""
-    proc = launch.start("view", "tipover_predictor", "view", "--port", "0")
+def _start_view(launch, *args: str) -> str:
+    """Start ``tipover view [args]`` on a free port; its URL once it serves."""
+    proc = launch.start("view", "tipover_predictor", "view", "--port", "0", *args)
     deadline = time.monotonic() + 60.0
     while time.monotonic() < deadline and proc.poll() is None:
         found = re.search(r"tipover view: (http://\S+)", launch.log("view"))
@@ -81,6 +83,42 @@ def test_without_a_predictor_the_page_shows_stale_and_why(launch, browser):
     assert page is not None, f"{browser.evaluate(PAGE)}\n{launch.logs()}"
     assert page["level"] == page["bodyLevel"] == "STALE"
     assert "no margin received yet" in page["reason"]
+
+
+def test_the_view_listens_in_its_namespace(launch, probe):
+    """Margin, joint state and base state under ``--namespace`` reach the state the page gets."""
+    from sensor_msgs.msg import JointState
+
+    from tipover_msgs_sim.msg import BaseState, StabilityMargin
+    from tipover_ros import qos
+
+    url = _start_view(launch, "--namespace", "/loader7")
+    node = probe.node
+    margin = StabilityMargin(level=StabilityMargin.LEVEL_CAUTION, predicted_min_margin=0.2)
+    joints = JointState(name=["boom_joint", "stick_joint"], position=[0.6, -1.8])
+    base = BaseState(pitch=0.01, rear_edge_height=0.47)
+    pubs = [
+        (node.create_publisher(type(msg), f"/loader7/{topic}", qos.STATE), msg)
+        for topic, msg in (("tipover/margin", margin), ("joint_states", joints),
+                           ("base/state", base))
+    ]  # fmt: skip
+
+    def state() -> dict:
+        with urllib.request.urlopen(f"{url}state.json", timeout=10) as response:
+            return json.load(response)
+
+    deadline = time.monotonic() + 30.0
+    snap = state()
+    while time.monotonic() < deadline and (snap["margin"] is None or snap["side_view"] is None):
+        for pub, msg in pubs:
+            pub.publish(msg)
+        probe.spin_for(0.1)
+        snap = state()
+    assert snap["margin"] is not None, f"no margin reached the view\n{launch.logs()}"
+    assert snap["margin"]["level"] == AlertLevel.CAUTION
+    assert snap["margin"]["predicted_min_margin"] == 0.2
+    assert snap["side_view"] is not None, "no joint state or base state reached the view"
+    assert snap["side_view"]["base"][0] == [0.0, 0.47]
 
 
 def test_the_page_follows_the_predictor_and_shows_stale_when_it_stops(launch, probe, browser):

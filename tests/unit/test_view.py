@@ -204,3 +204,48 @@ def test_the_ghost_turns_about_the_edge_it_tips_over(model, peak, pivot):
     rear, front = np.array(ghost["base"][0]), np.array(ghost["base"][1])
     assert math.isclose(-math.atan2(*(front - rear)[::-1]), peak)
     assert side_view(model, 0.03, 0.47, 0.6, -1.8, peak_pitch=math.inf)["ghost"] is None
+
+
+# Without the source tree on the path, the view must come from the colcon install with its page.
+_INSTALLED = """
+import importlib.resources, json, tipover_predictor.view as view
+static = importlib.resources.files("tipover_predictor.view").joinpath("static")
+print(json.dumps({"module": view.__file__,
+                  "files": {p.name: p.read_text() for p in static.iterdir()}}))
+"""
+
+
+@pytest.mark.ros
+def test_colcon_installs_the_page_with_the_package():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    result = subprocess.run(
+        [sys.executable, "-c", _INSTALLED],
+        env=os.environ.copy(),  # scripts/env.sh put the install on PYTHONPATH
+        cwd="/",
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    probe = json.loads(result.stdout.splitlines()[-1])
+    assert "install" in Path(probe["module"]).parts, probe["module"]
+    source = Path(__file__).resolve().parents[2] / (
+        "ros2_ws/src/tipover_predictor/tipover_predictor/view/static"
+    )
+    assert probe["files"] == {p.name: p.read_text() for p in source.iterdir()}
+
+
+@pytest.mark.ros  # the tipover command line imports the launcher, which imports rclpy
+@pytest.mark.parametrize("port", ["70000", "-1", "http"])
+def test_a_bad_port_is_named_before_anything_starts(capsys, port):
+    from tipover_predictor import cli
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["view", "--port", port])
+    assert exc.value.code == 2
+    assert "--port: expected a port in 0..65535" in capsys.readouterr().err

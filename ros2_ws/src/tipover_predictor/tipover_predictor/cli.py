@@ -7,7 +7,7 @@
     tipover sim [--ros-args ...]                         the simulator node alone
     tipover predict [--ros-args ...]                     the predictor node alone
     tipover play-scenario [--ros-args ...]               the scenario player alone
-    tipover view [--port 8080] [--host H] [--namespace NS]  operator view in a browser
+    tipover view [--port N] [--namespace NS] ...         operator view in a browser (HTTP)
     tipover simulate [SCENARIO] [--plot PNG]             a scenario offline, no DDS
     tipover quality [--quick]                            prediction-quality benchmark
     tipover report / sweep                               paper report, parameter studies
