@@ -133,5 +133,5 @@ class _Handler(BaseHTTPRequestHandler):
                 self.wfile.write(f"data: {data}\n\n".encode())
                 self.wfile.flush()
                 closing.wait(STREAM_PERIOD_S)
-        except (BrokenPipeError, ConnectionResetError):
+        except ConnectionError:  # broken pipe, reset, aborted
             return  # the page went away: its thread ends here
