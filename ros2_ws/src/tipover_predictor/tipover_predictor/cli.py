@@ -7,6 +7,7 @@
     tipover sim [--ros-args ...]                         the simulator node alone
     tipover predict [--ros-args ...]                     the predictor node alone
     tipover play-scenario [--ros-args ...]               the scenario player alone
+    tipover view [--port N] [--namespace NS] ...         operator view in a browser (HTTP)
     tipover simulate [SCENARIO] [--plot PNG]             a scenario offline, no DDS
     tipover describe [--scenario NAME] [--machine YAML]  the machine's URDF on stdout
     tipover quality [--quick]                            prediction-quality benchmark
@@ -55,6 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     from tipover_predictor.offline import add_offline_commands
     from tipover_predictor.quality import add_quality_command
     from tipover_predictor.studies import add_study_commands
+    from tipover_predictor.view import add_view_command
 
     describe = commands.add_parser("describe", help="print the machine's URDF")
     describe.add_argument("--scenario", help="bundled scenario name or YAML path (its machine)")
@@ -65,6 +67,7 @@ def _parser() -> argparse.ArgumentParser:
     add_offline_commands(commands)
     add_quality_command(commands)
     add_study_commands(commands)
+    add_view_command(commands)
     return parser
 
 
