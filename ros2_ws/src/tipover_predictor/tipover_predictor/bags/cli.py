@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from tipover_core.errors import ModelError
-from tipover_predictor.bags.errors import BagError
+from tipover_predictor.bags.errors import BagError, UnknownTypeError
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -47,7 +47,8 @@ def _recover(args: argparse.Namespace) -> int:
             print(f"{r.path}: intact, {r.messages} messages")
             continue
         what = f"{r.messages} messages up to {r.end_ns * 1e-9:.3f} s" if r.messages else "empty"
-        extra = f", {r.corrupt_chunks} corrupt chunks skipped" if r.corrupt_chunks else ""
+        extra = f", {r.corrupt_chunks} damaged chunks skipped" if r.corrupt_chunks else ""
+        extra += f" ({r.lost_messages} messages lost)" if r.lost_messages else ""
         print(
             f"{r.path}: rebuilt, {what}{extra}; {r.lost_bytes} bytes at the end were "
             f"incomplete (original kept as {r.backup.name if r.backup else '?'})"
@@ -62,8 +63,58 @@ def _play(args: argparse.Namespace) -> int:
     return player.run(args)
 
 
+def _bag_outputs(bag: Path) -> Path:
+    """The default output bag ``<bag>_evaluated`` beside the bag (``.`` is the folder's name).
+
+    Raises:
+        BagError: the path has no name to derive one from (``/``).
+    """
+    src = bag.resolve() if bag.name in ("", ".", "..") else bag
+    if src.is_file():  # one file of a bag: beside the bag, else beside the file
+        src = src.parent if (src.parent / "metadata.yaml").is_file() else src.with_suffix("")
+    if not src.name:
+        raise BagError(bag, "has no name to name the outputs after; give -o/--csv or --no-output")
+    return src.with_name(src.name + "_evaluated")
+
+
+def _is_bag_dir(path: Path) -> bool:
+    return path.is_dir() and all(
+        p.is_file() and not p.is_symlink() and (p.name == "metadata.yaml" or p.suffix == ".mcap")
+        for p in path.iterdir()
+    )
+
+
+def _clear_output(path: Path, kind: str, force: bool) -> None:
+    """Make way for an output: refuse a symlink always, an existing one without ``force``.
+
+    A symlink would send the output elsewhere than the path printed; with ``force`` an
+    existing CSV file or output bag (a folder of ``metadata.yaml`` and ``.mcap`` files only)
+    is removed, anything else is refused.
+
+    Raises:
+        BagError: the output path is a symlink, exists without ``force``, or is not replaceable.
+    """
+    if path.is_symlink():
+        raise BagError(path, f"is a symlink; the {kind} is not written through it")
+    if not path.exists():
+        return
+    if not force:
+        raise BagError(path, f"exists already; --force replaces the {kind}")
+    if kind == "CSV" and path.is_file():
+        path.unlink()
+    elif kind == "output bag" and _is_bag_dir(path):
+        for p in path.iterdir():
+            p.unlink()
+        path.rmdir()
+    else:
+        raise BagError(path, f"exists and is not a {kind}; it is not replaced")
+
+
 def _evaluate(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from tipover_predictor.bags.evaluate import Settings, evaluate_bag
+    from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.summary import format_summary
 
     settings = (
@@ -71,23 +122,27 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.params
         else Settings(pitch_source=args.pitch_source or "auto")
     )
+    bag = Path(args.bag)
+    with BagReader(bag) as reader:  # a bag at all, and what its damaged chunks took away
+        reader.check()
+        lost = reader.lost_count
     output = args.output
     if output is None and not args.no_output:
-        src = Path(args.bag)
-        if src.is_file():  # one file of a bag: beside the bag, else beside the file
-            src = src.parent if (src.parent / "metadata.yaml").is_file() else src.with_suffix("")
-        output = src.with_name(src.name + "_evaluated")
+        output = _bag_outputs(bag)
     csv_path = args.csv or (Path(output).with_name(Path(output).name + ".csv") if output else None)
+    for path, kind in ((output, "output bag"), (csv_path, "CSV")):
+        if path is not None:
+            _clear_output(Path(path), kind, args.force)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     ev = evaluate_bag(
-        args.bag,
+        bag,
         settings=settings,
         output=output,
         csv_path=csv_path,
         progress=progress,
         inputs=args.inputs,
     )
-    print(format_summary(ev.summary))
+    print(format_summary(dataclasses.replace(ev.summary, lost=-1 if lost is None else lost)))
     if args.compare:
         from tipover_predictor.bags.compare import compare_with_recorded, format_comparison
 
@@ -113,15 +168,18 @@ def _make_bags(args: argparse.Namespace) -> int:
 def _guarded(
     name: str, func: Callable[[argparse.Namespace], int]
 ) -> Callable[[argparse.Namespace], int]:
-    """``func`` with bag and settings errors printed as one line (exit code 1)."""
+    """``func`` with bag, settings and file-system errors printed as one line (exit code 1)."""
 
     def run(args: argparse.Namespace) -> int:
         logging.basicConfig(format="%(levelname)s: %(message)s", level=logging.WARNING)
         try:
             return func(args)
-        except (BagError, ModelError) as err:
+        except (BagError, ModelError, UnknownTypeError) as err:
             print(f"tipover {name}: {err}", file=sys.stderr)
-            return 1
+        except OSError as err:  # a full disk, a folder without write permission, ...
+            where = f"{err.filename}: " if err.filename else ""
+            print(f"tipover {name}: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
 
     return run
 
@@ -163,6 +221,11 @@ def add_bag_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", help="bag of margins and alerts (default: <bag>_evaluated)")
     p.add_argument("--no-output", action="store_true", help="write no bag (only the summary)")
     p.add_argument("--csv", help="CSV of every cycle (default: next to the output bag)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an output bag or CSV that exists (never one reached through a symlink)",
+    )
     p.add_argument("--params", help="predictor parameter file (config/predictor.yaml format)")
     p.add_argument(
         "--pitch-source",

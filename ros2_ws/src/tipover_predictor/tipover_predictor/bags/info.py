@@ -1,7 +1,9 @@
 """``tipover info``: what a bag holds, and the summary of its recorded alerts.
 
 Lists the files, time span, and per topic its type, message count, mean rate and offered
-QoS; topics that cannot be decoded are flagged with the reason. If the bag has
+QoS; topics that cannot be decoded are flagged with the reason. Every chunk is checked: the
+messages of damaged ones are counted as lost beside the recorded count and each damaged chunk
+is named. If the bag has
 ``/tipover/margin``, the recorded levels are summarized against the ground truth in
 ``/base/state`` (see :mod:`.summary`).
 """
@@ -53,6 +55,14 @@ def _qos(offers: list[dict]) -> str:
     )
 
 
+def _lost(reader: BagReader) -> str:
+    """`` (K of them lost: ...)``, or nothing for an intact bag."""
+    if not reader.losses:
+        return ""
+    k = reader.lost_count
+    return f" ({'an unknown number' if k is None else k} of them lost, see the warnings)"
+
+
 def describe(path: str | Path, summary: bool = True) -> str:
     """The text ``tipover info`` prints.
 
@@ -60,6 +70,7 @@ def describe(path: str | Path, summary: bool = True) -> str:
         BagError: the bag cannot be read.
     """
     with BagReader(path) as r:
+        losses = r.check()
         span = (r.end_ns - r.start_ns) * _NS
         size = sum(f.stat().st_size for f in r.files)
         lines = [
@@ -67,7 +78,7 @@ def describe(path: str | Path, summary: bool = True) -> str:
             f"files      {', '.join(f.name for f in r.files)} ({size / 1e6:.2f} MB, "
             f"{r.chunk_count} chunks)",
             f"start      {r.start_ns * _NS:.3f} s   duration {span:.3f} s   "
-            f"messages {r.message_count}",
+            f"messages {r.message_count}" + _lost(r),
             "topics",
         ]
         width = max((len(n) for n in r.topics), default=0)
@@ -78,6 +89,8 @@ def describe(path: str | Path, summary: bool = True) -> str:
             )
         for name, reason in sorted(r.undecodable.items()):
             lines.append(f"warning: {name} cannot be decoded: {reason}")
+        lines += [f"warning: {loss}" for loss in losses]
+        lines += [f"warning: {note}" for note in r.notes]
         if summary:
             s = recorded_summary(r)
             if s is not None:

@@ -146,13 +146,151 @@ def bag_metadata(
     }
 
 
+_COUNT_MAX = 2**63 - 1  # counts and times are int64 in rosbag2
+
+
+def _int(value: Any) -> str | None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        return f"must be an integer, got {_kind(value)}"
+    return None if 0 <= value <= _COUNT_MAX else f"must be from 0 to 2**63-1, got {value}"
+
+
+def _str(value: Any) -> str | None:
+    return None if isinstance(value, str) else f"must be a string, got {_kind(value)}"
+
+
+def _kind(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text[:40]}{'...' if len(text) > 40 else ''}"
+
+
+def _join(where: str, why: str | None) -> str | None:
+    """``why`` of a part at ``where`` (``.key`` or ``[i]``), as ``.key[i] must be ...``."""
+    if why is None:
+        return None
+    return f"{where}{why}" if why[0] in ".[" else f"{where} {why}"
+
+
+def _mapping(fields: Mapping[str, Any], required: Sequence[str] = ()) -> Any:
+    """A check of a mapping: each of ``fields`` (a check) where present, ``required`` ones."""
+
+    def check(value: Any) -> str | None:
+        if not isinstance(value, dict):
+            return f"must be a mapping, got {_kind(value)}"
+        for key in required:
+            if key not in value:
+                return f"must have {key!r}"
+        for key, inner in fields.items():
+            if key in value:
+                why = _join(f".{key}", inner(value[key]))
+                if why is not None:
+                    return why
+        return None
+
+    return check
+
+
+def _list_of(inner: Any) -> Any:
+    def check(value: Any) -> str | None:
+        if not isinstance(value, list):
+            return f"must be a list, got {_kind(value)}"
+        for i, item in enumerate(value):
+            why = _join(f"[{i}]", inner(item))
+            if why is not None:
+                return why
+        return None
+
+    return check
+
+
+def _optional(inner: Any) -> Any:
+    return lambda value: None if value is None else inner(value)
+
+
+def _qos_list(value: Any) -> str | None:
+    # version 9 writes a list; earlier versions a YAML string
+    return None if isinstance(value, list | str) else f"must be a list, got {_kind(value)}"
+
+
+def _custom(value: Any) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, dict) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in value.items()
+    ):
+        return f"must map strings to strings, got {_kind(value)}"
+    return None
+
+
+_TIME = _mapping({"nanoseconds_since_epoch": _int})
+_DURATION = _mapping({"nanoseconds": _int})
+_INFO = _mapping(
+    {
+        "version": _int,
+        "storage_identifier": _str,
+        "duration": _DURATION,
+        "starting_time": _TIME,
+        "message_count": _int,
+        "topics_with_message_count": _list_of(
+            _mapping(
+                {
+                    "topic_metadata": _mapping(
+                        {
+                            "name": _str,
+                            "type": _str,
+                            "serialization_format": _str,
+                            "offered_qos_profiles": _qos_list,
+                            "type_description_hash": _str,
+                        },
+                        required=("name",),
+                    ),
+                    "message_count": _int,
+                },
+                required=("topic_metadata",),
+            )
+        ),
+        "compression_format": _optional(_str),
+        "compression_mode": _optional(_str),
+        "relative_file_paths": _list_of(_str),
+        "files": _list_of(
+            _mapping(
+                {"path": _str, "starting_time": _TIME, "duration": _DURATION, "message_count": _int}
+            )
+        ),
+        "custom_data": _custom,
+        "ros_distro": _optional(_str),
+    },
+    required=("relative_file_paths",),
+)
+
+
+def check_info(info: Mapping[str, Any]) -> str | None:
+    """What is wrong with a ``rosbag2_bagfile_information`` mapping's types, or None.
+
+    Every field rosbag2 defines is checked where present (counts and times non-negative
+    64-bit integers, names and paths strings, ...); ``relative_file_paths`` and each topic's
+    name are required. The text reads like ``relative_file_paths[0] must be a string, got
+    int 3``.
+    """
+    why = _INFO(dict(info))
+    return None if why is None else why.removeprefix(".").removeprefix(" ")
+
+
 def dump_metadata(info: Mapping[str, Any]) -> str:
     """YAML text of the ``rosbag2_bagfile_information`` mapping (also stored inside MCAP)."""
     return yaml.safe_dump(dict(info), sort_keys=False)
 
 
 def write_metadata(bag: Path, info: Mapping[str, Any]) -> None:
-    """Write ``bag/metadata.yaml`` atomically (a crash leaves the old file or the new one)."""
+    """Write ``bag/metadata.yaml`` atomically (a crash leaves the old file or the new one).
+
+    Raises:
+        OSError: it cannot be written (the old file is kept, no ``.tmp`` file is left).
+    """
     tmp = bag / "metadata.yaml.tmp"
-    tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": dict(info)}, sort_keys=False))
+    try:
+        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": dict(info)}, sort_keys=False))
+    except OSError:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no partial file behind
+        raise
     tmp.replace(bag / "metadata.yaml")

@@ -28,10 +28,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
-from tipover_predictor.bags.errors import BagError
+from tipover_predictor.bags.errors import BagError, UnknownTypeError
 from tipover_predictor.bags.metadata import QosDict
 from tipover_predictor.bags.reader import BagMessage, BagReader
 from tipover_predictor.bags.topics import BASE_TOPIC, IMU_TOPIC, JOINT_TOPIC, VALVE_TOPICS
+from tipover_predictor.bags.types import known_message_type
 from tipover_ros import convert, qos
 
 INPUT_TOPICS = (JOINT_TOPIC, BASE_TOPIC, IMU_TOPIC, "/hydraulics/state", *VALVE_TOPICS)
@@ -64,7 +65,13 @@ def publisher_qos(offered: Sequence[QosDict]) -> QoSProfile:
 
 
 def _message_class(msgtype: str) -> Any:
-    package, _, name = msgtype.partition("/msg/")
+    """The rclpy class of a bag's type, of a known package only (never a module a bag names).
+
+    Raises:
+        UnknownTypeError: not a type of a known package (see :func:`types.known_message_type`).
+        ImportError, AttributeError: the package or type is not installed.
+    """
+    package, name = known_message_type(msgtype)
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
@@ -98,6 +105,9 @@ class PlayerNode(Node):
                 continue
             try:
                 cls = _message_class(t.msgtype)
+            except UnknownTypeError as err:
+                self.get_logger().warning(f"not playing {name}: {err}")
+                continue
             except (ImportError, AttributeError, ValueError):
                 self.get_logger().warning(f"not playing {name}: type {t.msgtype} is not installed")
                 continue

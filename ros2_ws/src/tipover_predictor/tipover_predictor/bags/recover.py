@@ -4,11 +4,14 @@ A recorder that is killed leaves an MCAP file without summary and footer, possib
 a half-written chunk, and no ``metadata.yaml``. :func:`recover` reads each damaged file from
 the start, record by record, keeps every complete chunk whose CRC and compression check out
 (a corrupt chunk in the middle is skipped with a warning), stops at the first incomplete
-record, and rewrites the file with its summary, index and rosbag2 metadata record; the
+record, and rewrites the file with its summary, index and rosbag2 metadata record. A file
+whose summary is intact but whose chunks fail the reader's checks (see :mod:`.reader`) is
+rebuilt from its good chunks, each damaged one named with the messages it held. The
 damaged original is kept beside it as ``<name>.mcap.damaged`` (``.damaged.1``, ... when an
 earlier recovery's is there already). Files that are intact are left as they are. Finally
 ``metadata.yaml`` is rebuilt from the files' contents, keeping the ``custom_data`` of the one
-it replaces where that is readable.
+it replaces where that is readable. A write that fails (a full disk) removes its partial file
+and is reported in one line; the damaged file is then left as it was.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from mcap.writer import Writer as McapWriter
 
 from tipover_predictor.bags import metadata as md
 from tipover_predictor.bags.errors import BagError
-from tipover_predictor.bags.reader import _DAMAGE, bag_files, read_metadata
+from tipover_predictor.bags.reader import _DAMAGE, Loss, _File, bag_files, read_metadata
 
 log = logging.getLogger(__name__)
 
@@ -38,7 +41,8 @@ class FileReport:
         path: the file.
         rebuilt: it was damaged and has been rewritten (else it was intact).
         messages: messages it holds now.
-        corrupt_chunks: chunks skipped because their CRC or compression was bad.
+        corrupt_chunks: chunks skipped because they failed a check (CRC, compression, ...).
+        lost_messages: messages of those chunks, where their index tells (else 0).
         lost_bytes: bytes at the end that did not form a complete record.
         end_ns: log time of its last message [ns] (0 if none).
         backup: where the damaged original went (``None`` if intact).
@@ -48,6 +52,7 @@ class FileReport:
     rebuilt: bool
     messages: int = 0
     corrupt_chunks: int = 0
+    lost_messages: int = 0
     lost_bytes: int = 0
     end_ns: int = 0
     backup: Path | None = None
@@ -81,12 +86,52 @@ class _Channels:
     new_channel: dict[int, int] = field(default_factory=dict)
 
 
-def _is_intact(path: Path) -> bool:
+def _chunk_losses(path: Path) -> list[Loss] | None:
+    """The damaged chunks of a file with a valid summary ([] when intact); None: no summary."""
     try:
-        with path.open("rb") as f:
-            return SeekingReader(f, validate_crcs=True).get_summary() is not None
-    except _DAMAGE:
-        return False
+        f = _File(path)
+    except BagError:
+        return None
+    try:
+        for n, ci in enumerate(f.summary.chunk_indexes):
+            f.chunk(n, ci)
+        f.reconcile()
+        return list(f.losses.values())
+    finally:
+        f.stream.close()
+
+
+def _rebuild_from_summary(
+    src: Path, dst: Path
+) -> tuple[FileReport, dict[str, md.TopicStats], md.FileStats]:
+    """Copy the good chunks of ``src``, whose summary is intact, into ``dst``."""
+    report = FileReport(src, rebuilt=True)
+    topics: dict[str, md.TopicStats] = {}
+    stats = md.FileStats(dst.name)
+    f = _File(src)
+    try:
+        ch = _Channels(dict(f.summary.schemas), dict(f.summary.channels))
+        with dst.open("xb") as fout:
+            out = McapWriter(fout, compression=CompressionType.ZSTD)
+            out.start(profile="ros2", library=f"tipover recover; {LIBRARY_IDENTIFIER}")
+            indexes = enumerate(f.summary.chunk_indexes)
+            order = sorted(indexes, key=lambda c: c[1].chunk_start_offset)
+            for n, ci in order:
+                for m in f.chunk(n, ci):
+                    _copy_message(m, ch, out, topics, stats)
+            for record in f.reader.iter_metadata():
+                if record.name != "rosbag2":
+                    out.add_metadata(record.name, record.metadata)
+            info = md.bag_metadata(list(topics.values()), [stats])
+            out.add_metadata("rosbag2", {"serialized_metadata": md.dump_metadata(info)})
+            out.finish()
+        chunk_losses = [loss for loss in f.losses.values() if loss.where != "summary"]
+        report.corrupt_chunks = len(chunk_losses)
+        report.lost_messages = sum(loss.messages or 0 for loss in chunk_losses)
+    finally:
+        f.stream.close()
+    report.messages, report.end_ns = stats.count, stats.end_ns
+    return report, topics, stats
 
 
 def _rebuild(src: Path, dst: Path) -> tuple[FileReport, dict[str, md.TopicStats], md.FileStats]:
@@ -108,7 +153,8 @@ def _rebuild(src: Path, dst: Path) -> tuple[FileReport, dict[str, md.TopicStats]
             elif isinstance(record, Message):
                 _copy_message(record, ch, out, topics, stats)
 
-        records = StreamReader(fin, emit_chunks=True, record_size_limit=1 << 31).records
+        size = src.stat().st_size  # no record is longer than the file: a damaged length is
+        records = StreamReader(fin, emit_chunks=True, record_size_limit=size).records
         while True:
             try:
                 record = next(records)
@@ -228,7 +274,8 @@ def recover(bag: str | Path) -> list[FileReport]:
     all_topics: dict[str, md.TopicStats] = {}
     all_files: list[md.FileStats] = []
     for f in files:
-        if _is_intact(f):
+        losses = _chunk_losses(f)
+        if losses == []:
             topics, stats = _scan_intact(f)
             reports.append(FileReport(f, rebuilt=False, messages=stats.count, end_ns=stats.end_ns))
         else:
@@ -237,7 +284,13 @@ def recover(bag: str | Path) -> list[FileReport]:
                     raise BagError(f, "is not an MCAP file (no MCAP magic at its start)")
             tmp = f.with_suffix(".mcap.recovering")
             tmp.unlink(missing_ok=True)
-            report, topics, stats = _rebuild(f, tmp)
+            try:
+                report, topics, stats = (_rebuild(f, tmp) if losses is None
+                                         else _rebuild_from_summary(f, tmp))  # fmt: skip
+            except OSError as err:
+                tmp.unlink(missing_ok=True)
+                why = f"cannot write its recovered copy {tmp.name} ({err.strerror or err})"
+                raise BagError(f, f"{why}; the file is unchanged") from None
             report.backup = _backup_path(f)
             f.replace(report.backup)
             tmp.replace(f)
@@ -249,5 +302,9 @@ def recover(bag: str | Path) -> list[FileReport]:
             )
             known.count += t.count
         all_files.append(stats)
-    md.write_metadata(bag_dir, md.bag_metadata(list(all_topics.values()), all_files, custom))
+    try:
+        md.write_metadata(bag_dir, md.bag_metadata(list(all_topics.values()), all_files, custom))
+    except OSError as err:
+        raise BagError(bag_dir / "metadata.yaml", f"cannot be written ({err.strerror or err}); "
+                       "run `tipover recover` again once it can") from None  # fmt: skip
     return reports

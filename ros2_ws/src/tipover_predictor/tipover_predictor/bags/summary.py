@@ -55,6 +55,8 @@ class BagSummary:
         danger_lead: ``liftoff - first["DANGER"]``.
         time_at_level: time spent at each level (each cycle's level holds until the next).
         skipped: input messages skipped as invalid.
+        lost: messages of the bag in damaged chunks, never read (see ``BagReader.losses``);
+            -1 when some were lost but their number is unknown.
     """
 
     t0: float
@@ -69,6 +71,7 @@ class BagSummary:
     danger_lead: float
     time_at_level: dict[str, float]
     skipped: int = 0
+    lost: int = 0
 
     def as_dict(self) -> dict[str, object]:
         """Plain mapping (YAML, JSON); floats as Python floats."""
@@ -166,4 +169,7 @@ def format_summary(s: BagSummary) -> str:
     )
     if s.skipped:
         lines.append(f"skipped inputs  {s.skipped} (invalid; see the warnings)")
+    if s.lost:
+        n = "an unknown number of" if s.lost < 0 else str(s.lost)
+        lines.append(f"lost messages   {n} in damaged chunks (see the warnings)")
     return "\n".join(lines)

@@ -5,12 +5,18 @@ Our messages are registered from their ``.msg`` definitions (the installed share
 written into bags are full ``ros2msg`` texts and the type hashes are rosidl's ``RIHS01_…``.
 Other types are looked up on the ament index (``$AMENT_PREFIX_PATH/share/<pkg>/msg``) when a
 recorder first meets them.
+
+A bag names its types itself, so a name read from a bag is untrusted: :func:`known_message_type`
+admits only well-formed names of the project's package and of the packages the Jazzy type store
+defines (``std_msgs``, ``sensor_msgs``, ...). Code that imports a message module for a bag's
+type (the player) asks it first, so a crafted bag cannot make it import any other module.
 """
 
 from __future__ import annotations
 
 import functools
 import os
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -24,6 +30,8 @@ from tipover_predictor.bags.errors import UnknownTypeError
 
 PROJECT_PACKAGE = "tipover_msgs_sim"
 """Package of the project's own messages."""
+
+_TYPE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*/msg/[A-Za-z][A-Za-z0-9_]*")
 
 _SOURCE_TREE = Path(__file__).resolve().parents[3]  # ros2_ws/src when run from a checkout
 
@@ -51,7 +59,31 @@ def _msg_dirs(package: str) -> Iterator[Path]:
     yield _SOURCE_TREE / package / "msg"
 
 
+@functools.cache
+def known_packages() -> frozenset[str]:
+    """The message packages whose types are decoded: the project's and the Jazzy store's."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return frozenset({name.split("/", 1)[0] for name in store.fielddefs} | {PROJECT_PACKAGE})
+
+
+def known_message_type(msgtype: str) -> tuple[str, str]:
+    """``(package, name)`` of ``msgtype`` (``pkg/msg/Name``) if it is of a known package.
+
+    Raises:
+        UnknownTypeError: not of the form ``pkg/msg/Name``, or a package not in
+            :func:`known_packages`.
+    """
+    if not _TYPE_NAME.fullmatch(msgtype):
+        raise UnknownTypeError(msgtype, "no such name: a message type is pkg/msg/Name")
+    package, _, name = msgtype.partition("/msg/")
+    if package not in known_packages():
+        raise UnknownTypeError(msgtype, f"the known packages only, {PROJECT_PACKAGE} and ROS 2's")
+    return package, name
+
+
 def _find_msg(msgtype: str) -> Path:
+    if not _TYPE_NAME.fullmatch(msgtype):  # a name that would leave the share directory
+        raise UnknownTypeError(msgtype, "no such name: a message type is pkg/msg/Name")
     package, _, name = msgtype.partition("/msg/")
     for folder in _msg_dirs(package):
         path = folder / f"{name}.msg"
