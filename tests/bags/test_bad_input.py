@@ -101,7 +101,10 @@ def test_corrupt_chunk(short_bag, tmp_path):
     at = chunk.chunk_start_offset + chunk.chunk_length // 2
     data[at : at + 16] = bytes(16)
     mcap.write_bytes(bytes(data))
-    _assert_one_line_error(_cli("evaluate", str(bag), "--no-output"), "bad_0.mcap", "corrupt")
+    proc = _cli("evaluate", str(bag), "--no-output")  # the rest is evaluated, the loss named
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    assert f"bad_0.mcap: chunk 1 at byte {chunk.chunk_start_offset}: its CRC" in proc.stderr
+    assert "lost messages   553 in damaged chunks" in proc.stdout
 
 
 def test_empty_bag_and_empty_file(tmp_path):

@@ -122,7 +122,6 @@ _DAMAGE_AT = {"records": lambda c: c.chunk_start_offset + c.chunk_length // 2,
 
 @pytest.mark.parametrize("where", sorted(_DAMAGE_AT))
 def test_corrupt_chunk_is_skipped_and_named(tmp_path, caplog, where):
-    from tipover_predictor.bags.errors import BagError
     from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.recover import recover
 
@@ -137,18 +136,22 @@ def test_corrupt_chunk_is_skipped_and_named(tmp_path, caplog, where):
         assert data[at : at + 4] == b"\x28\xb5\x2f\xfd"  # the frame's magic number
     data[at : at + 8] = b"\xff" * 8
     mcap.write_bytes(bytes(data))
-    with BagReader(tmp_path / "bag") as r, pytest.raises(BagError, match=r"bag_0\.mcap: corrupt"):
-        list(r.messages())
-    mcap.write_bytes(bytes(data[: len(data) - 100]))  # and the summary is lost too
-    (report,) = recover(tmp_path / "bag")
-    assert report.corrupt_chunks == 1
-    assert "skipping a corrupt chunk" in caplog.text
-    got = _decoded(tmp_path / "bag")
     lost = {
         i
         for i, m in enumerate(sent)
         if chunk.message_start_time <= i * 10_000_000 <= chunk.message_end_time
     }
+    with BagReader(tmp_path / "bag") as r:  # the reader skips the chunk and names it
+        assert len(list(r.messages())) == N - len(lost)
+        (loss,) = r.losses
+    assert loss.where == f"chunk 5 at byte {chunk.chunk_start_offset}"
+    assert loss.counts == {"/joint_states": len(lost)}
+    assert str(loss).endswith(f"its {len(lost)} messages on /joint_states are lost")
+    mcap.write_bytes(bytes(data[: len(data) - 100]))  # and the summary is lost too
+    (report,) = recover(tmp_path / "bag")
+    assert report.corrupt_chunks == 1
+    assert "skipping a corrupt chunk" in caplog.text
+    got = _decoded(tmp_path / "bag")
     assert len(got) == N - len(lost) and lost
     for e, a in zip([m for i, m in enumerate(sent) if i not in lost], got, strict=True):
         assert_fields_equal(e, a)
