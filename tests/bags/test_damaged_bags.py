@@ -158,9 +158,7 @@ _BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *
     ids=["path not a string", "paths not a list", "huge count", "topic not a mapping",
          "no paths"],
 )  # fmt: skip
-def test_metadata_of_the_wrong_types_is_named_in_one_line(
-    small_bag, tmp_path, capsys, edit, cause
-):
+def test_metadata_of_wrong_types_is_named(small_bag, tmp_path, capsys, edit, cause):
     import yaml
 
     bag, _ = copy_bag(small_bag, tmp_path / "bag")
