@@ -25,3 +25,20 @@ def short_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from tipover_predictor.bags.make_bags import make_bag
 
     return make_bag(tmp_path_factory.mktemp("bags") / "short", "pick_and_place", duration_s=3.0)
+
+
+@pytest.fixture(scope="session")
+def small_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 1.2 s pick-and-place bag in chunks of 0.1 s (12 chunks, 571 messages): damage tests."""
+    from tipover_predictor.bags.make_bags import make_bag
+    from tipover_predictor.bags.reader import BagReader
+    from tipover_predictor.bags.writer import BagWriter
+
+    base = tmp_path_factory.mktemp("small")
+    src = make_bag(base / "src", "pick_and_place", duration_s=1.2)
+    with BagReader(src) as r, BagWriter(base / "small", flush_s=0.1) as w:
+        for name, t in r.topics.items():
+            w.add_topic(name, t.msgtype, t.offered_qos)
+        for m in r.messages():
+            w.write(m.topic, m.data, m.log_ns)
+    return base / "small"

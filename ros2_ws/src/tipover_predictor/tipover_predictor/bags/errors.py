@@ -14,7 +14,9 @@ class BagError(Exception):
     """
 
     def __init__(self, path: str | Path, cause: str) -> None:
-        """Compose ``"<path>: <cause>"``."""
+        """Compose ``"<path>: <cause>"``, on one line (a parser's message may span several)."""
+        if "\n" in cause:
+            cause = " ".join(cause.split())
         super().__init__(f"{path}: {cause}")
         self.path = Path(path)
         self.cause = cause

@@ -191,6 +191,12 @@ class Loss:
         return f"{self.file}: {self.where}: {self.reason}; {what} are lost"
 
 
+def _brief(err: BaseException) -> str:
+    """A parser's error in one line of at most ~200 characters (rosbags quotes whole texts)."""
+    text = " ".join(f"{type(err).__name__}: {err}".split())
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
 _warned: set[str] = set()
 
 
@@ -569,7 +575,7 @@ class BagReader:
                     try:
                         own = self.store.hash_rihs01(msgtype)
                     except _SCHEMA_ERRORS as err:  # the schema does not define its own name
-                        reason = f"schema cannot be used ({type(err).__name__}: {err})"
+                        reason = f"schema cannot be used ({_brief(err)})"
                     else:
                         if own != t.type_hash:
                             reason = f"type hash {t.type_hash} differs from its schema's"
@@ -588,7 +594,7 @@ class BagReader:
         try:
             self.store.register(_types_of(schema))
         except _SCHEMA_ERRORS as err:
-            return f"schema cannot be used ({type(err).__name__}: {err})"
+            return f"schema cannot be used ({_brief(err)})"
         done.add(key)
         return None
 

@@ -119,9 +119,13 @@ def _rebuild_from_summary(
             for n, ci in order:
                 for m in f.chunk(n, ci):
                     _copy_message(m, ch, out, topics, stats)
-            for record in f.reader.iter_metadata():
-                if record.name != "rosbag2":
-                    out.add_metadata(record.name, record.metadata)
+            try:
+                for record in f.reader.iter_metadata():
+                    if record.name != "rosbag2":
+                        out.add_metadata(record.name, record.metadata)
+            except _DAMAGE as err:  # outside the chunks, so no CRC tells before reading it
+                log.warning("%s: dropping the metadata records from a damaged one on (%s)",
+                            src, err)  # fmt: skip
             info = md.bag_metadata(list(topics.values()), [stats])
             out.add_metadata("rosbag2", {"serialized_metadata": md.dump_metadata(info)})
             out.finish()
