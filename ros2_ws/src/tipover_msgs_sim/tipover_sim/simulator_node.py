@@ -1,10 +1,14 @@
 """Simulator node ``tipover_simulator``: the log-loader driven by valve commands.
 
-Subscribes ``/valves/boom`` and ``/valves/stick`` (ValveCommand); publishes at ``rate_hz``
-(simulated time) ``/joint_states``, ``/base/state``, ``/base/imu``, ``/hydraulics/state`` and,
-with ``publish_clock``, ``/clock``. Simulated time follows the steady wall clock, scaled by
+Subscribes ``valves/boom`` and ``valves/stick`` (ValveCommand); publishes at ``rate_hz``
+(simulated time) ``joint_states``, ``base/state``, ``base/imu``, ``hydraulics/state`` and,
+with ``publish_clock``, ``/clock``. Topic names are relative: in a namespace
+(``--ros-args -r __ns:=/loader2``) they move with it, except the one ``/clock`` of the graph.
+The machine is the scenario's (:func:`tipover_core.scenarios.build_machine`: ``machine_yaml``,
+then the scenario's ``machine`` sections and payload); ``payload_kg`` and the suspension
+parameters override it. Simulated time follows the steady wall clock, scaled by
 ``time_scale`` (which needs ``publish_clock``: other nodes then run on ``use_sim_time``). It
-starts once ``/joint_states`` and ``/base/imu`` have ``min_subscribers`` subscribers each
+starts once ``joint_states`` and ``base/imu`` have ``min_subscribers`` subscribers each
 (default 0: at once; see :mod:`tipover_ros.subscriber_gate`).
 A function whose last valid command is older than ``deadman_s`` (simulated time) returns to 0.
 
@@ -23,8 +27,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from tipover_core.errors import ModelError, TipoverError
 from tipover_core.frames import FUNCTION_NAMES
-from tipover_core.model import LogLoaderModel
-from tipover_core.scenarios import load_scenario
+from tipover_core.scenarios import build_machine, load_scenario
 from tipover_core.stepper import MachineStepper
 from tipover_msgs_sim.msg import BaseState, HydraulicState, ValveCommand
 from tipover_ros import convert, qos
@@ -58,21 +61,17 @@ class SimulatorNode(Node):
         self._scale = declare(self, "time_scale", 1.0, "simulated s per wall s (publish_clock)")
         if self._scale != 1.0 and not self._publish_clock:
             raise ModelError(f"time_scale={self._scale} needs publish_clock:=true")
-        scenario_name = declare(self, "scenario", "", "scenario giving the initial pose, payload")
+        scenario_name = declare(self, "scenario", "", "scenario: machine, payload, initial pose")
         scenario = load_scenario(scenario_name) if scenario_name else None
-        base = LogLoaderModel(
-            declare(self, "machine_yaml", "", "machine YAML, empty: bundled") or None
-        )
-        p = base.params
-        payload = p.payload_mass
-        if scenario is not None and scenario.payload_mass is not None:
-            payload = scenario.payload_mass
-        overrides = {"payload_mass": declare(self, "payload_kg", payload, "payload [kg]")}
+        machine_yaml = declare(self, "machine_yaml", "", "machine YAML, empty: bundled")
+        # the scenario's machine gives the defaults that explicit parameters override
+        p = build_machine(scenario, machine_yaml).params
+        overrides = {"payload_mass": declare(self, "payload_kg", p.payload_mass, "payload [kg]")}
         for name in _SUSPENSION:
             overrides[name] = declare(self, name, getattr(p.suspension, name), "suspension, SI")
         q4 = declare(self, "initial_boom", scenario.q4 if scenario else 0.9, "q4 at start [rad]")
         q5 = declare(self, "initial_stick", scenario.q5 if scenario else -2.2, "q5 [rad]")
-        self._model = LogLoaderModel(p, **overrides)
+        self._model = build_machine(scenario, machine_yaml, **overrides)
         contact = declare(self, "contact", "compliant", "compliant | rigid")
         dt = declare(self, "dt", 1e-3, "internal integration step [s]")
         # A throw-away step and snapshot compile the integrator and the derived quantities
@@ -85,10 +84,10 @@ class SimulatorNode(Node):
         self._period = 1.0 / declare(self, "rate_hz", 100.0, "publishing rate, sim. time [Hz]")
         self._deadman = declare(self, "deadman_s", 0.2, "valve command timeout [s]")
         self._last_command = [-math.inf, -math.inf]  # simulated time of each valid command [s]
-        self._pub_joints = self.create_publisher(JointState, "/joint_states", qos.STATE)
-        self._pub_base = self.create_publisher(BaseState, "/base/state", qos.STATE)
-        self._pub_imu = self.create_publisher(Imu, "/base/imu", qos.STATE)
-        self._pub_hydraulics = self.create_publisher(HydraulicState, "/hydraulics/state", qos.STATE)
+        self._pub_joints = self.create_publisher(JointState, "joint_states", qos.STATE)
+        self._pub_base = self.create_publisher(BaseState, "base/state", qos.STATE)
+        self._pub_imu = self.create_publisher(Imu, "base/imu", qos.STATE)
+        self._pub_hydraulics = self.create_publisher(HydraulicState, "hydraulics/state", qos.STATE)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
         # simulated time starts once the predictor's inputs have their audience
         self._gate = SubscriberGate.declared(
@@ -107,7 +106,7 @@ class SimulatorNode(Node):
             self._stepper.set_valves(u)
         except TipoverError as err:
             self.get_logger().warning(
-                f"rejected /valves/{FUNCTION_NAMES[function]}: {err}", throttle_duration_sec=1.0
+                f"rejected valves/{FUNCTION_NAMES[function]}: {err}", throttle_duration_sec=1.0
             )
             return
         self._last_command[function] = self._stepper.t

@@ -31,8 +31,8 @@ from sensor_msgs.msg import Imu, JointState
 
 from tipover_core.alerts import AlertThresholds
 from tipover_core.errors import StateError
-from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
+from tipover_core.scenarios import build_machine
 from tipover_msgs_sim.msg import BaseState, StabilityMargin, TipoverAlert, ValveCommand
 from tipover_predictor import messages
 from tipover_ros import convert, qos
@@ -53,8 +53,8 @@ _CONFIG = {  # MonitorConfig key: (default, description)
 }
 _FRACTION = (lambda v: 0.0 <= v < 1.0, "a fraction in [0, 1)")
 _PITCH = {
-    "imu": (Imu, "/base/imu", convert.pitch_from_imu),
-    "base_state": (BaseState, "/base/state", convert.pitch_from_base_state),
+    "imu": (Imu, "base/imu", convert.pitch_from_imu),
+    "base_state": (BaseState, "base/state", convert.pitch_from_base_state),
 }
 
 
@@ -79,8 +79,8 @@ class PredictorNode(Node):
             f.name: declare(self, f"thresholds.{f.name}", f.default, "see tipover_core.alerts")
             for f in dataclasses.fields(AlertThresholds)
         }
-        model = LogLoaderModel(
-            declare(self, "machine_yaml", "", "machine YAML, empty: bundled") or None
+        model = build_machine(
+            machine_yaml=declare(self, "machine_yaml", "", "machine YAML, empty: bundled")
         )
         self.monitor = Monitor(model, MonitorConfig.from_dict(cfg))
         """The core monitor this node feeds (public for tests and composition)."""
@@ -89,8 +89,8 @@ class PredictorNode(Node):
         self._pitch_type, self._pitch_topic, self._pitch_fields = _PITCH[
             declare(self, "pitch_source", "imu", "imu | base_state")
         ]
-        self._pub_margin = self.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
-        self._pub_alert = self.create_publisher(TipoverAlert, "/tipover/alert", qos.ALERT)
+        self._pub_margin = self.create_publisher(StabilityMargin, "tipover/margin", qos.MARGIN)
+        self._pub_alert = self.create_publisher(TipoverAlert, "tipover/alert", qos.ALERT)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
         # inputs once the answers have their audience: a recorder then holds every answer
         # from the first, and with it the inputs the payload estimate took (evaluate --inputs
@@ -145,7 +145,7 @@ class PredictorNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
+        self.create_subscription(JointState, "joint_states", self._on_joint_state, qos.STATE)
         self.create_subscription(self._pitch_type, self._pitch_topic, self._on_pitch, qos.STATE)
         subscribe_valves(self, ValveCommand, self._on_valve)
 

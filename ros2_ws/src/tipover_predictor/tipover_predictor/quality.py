@@ -31,9 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tipover_core.evaluate import SensorModel, monitor_simulation, summarize
-from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig
-from tipover_core.scenarios import bundled_scenarios, load_scenario
+from tipover_core.scenarios import build_machine, bundled_scenarios, load_scenario
 from tipover_predictor.arg_types import positive_int
 
 SAFE = ("safe_pick_and_place",)
@@ -71,8 +70,8 @@ def run_case(scenario_name: str, variant: Variant) -> dict[str, float | int | st
     p = truth_model.params
     s = p.suspension
     f = variant.suspension_factor
-    believed = LogLoaderModel(
-        p, payload_mass=p.payload_mass * variant.payload_factor, k_rear=s.k_rear * f,
+    believed = build_machine(
+        scen, payload_mass=p.payload_mass * variant.payload_factor, k_rear=s.k_rear * f,
         k_front=s.k_front * f, b_rear=s.b_rear * f, b_front=s.b_front * f,
     )  # fmt: skip
     monitor = Monitor(believed, MonitorConfig())

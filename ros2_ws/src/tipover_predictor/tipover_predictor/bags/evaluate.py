@@ -50,9 +50,9 @@ import yaml
 from tipover_core import yaml_io
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
-from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import CyclePlan, Monitor, MonitorConfig, MonitorOutput
 from tipover_core.predict import BranchResult, Rollout
+from tipover_core.scenarios import build_machine
 from tipover_predictor import messages
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
@@ -270,7 +270,7 @@ class OfflinePredictor:
             )
         self.settings = settings
         self.pitch_topic, self._pitch_of = PITCH_SOURCES[settings.pitch_source]
-        self.monitor = Monitor(LogLoaderModel(settings.machine_yaml or None), settings.monitor)
+        self.monitor = Monitor(build_machine(machine_yaml=settings.machine_yaml), settings.monitor)
         self.skipped: Counter[str] = Counter()  # topic -> messages rejected
         self.first_reason: dict[str, str] = {}
         self._period = 1.0 / settings.monitor.rate

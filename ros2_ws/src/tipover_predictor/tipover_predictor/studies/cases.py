@@ -31,7 +31,7 @@ from tipover_core.capacity import link_points, pose_at_reach, static_tipping_loa
 from tipover_core.evaluate import monitor_simulation, summarize
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig
-from tipover_core.scenarios import load_scenario
+from tipover_core.scenarios import build_machine, load_scenario
 from tipover_core.simulate import Drive, SimResult, simulate
 from tipover_predictor.studies import metrics
 
@@ -103,7 +103,7 @@ def _model(case: Case, base_payload: float | None) -> LogLoaderModel:
     }
     if payload is not None:
         overrides["payload_mass"] = payload
-    return LogLoaderModel(**overrides)
+    return build_machine(**overrides)
 
 
 def dump_drive(reach: float, model: LogLoaderModel) -> Drive:

@@ -21,8 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from tipover_core.capacity import RATED_FRACTION, reach_of_pose, static_tipping_load
-from tipover_core.model import LogLoaderModel
-from tipover_core.scenarios import load_scenario
+from tipover_core.scenarios import build_machine, load_scenario
 from tipover_predictor.studies import claims, figures, paper
 from tipover_predictor.studies.cache import ResultCache, code_version
 from tipover_predictor.studies.cases import DUMP_HEIGHT, DUMP_TIMES, Case
@@ -87,14 +86,15 @@ def _paper_dump_point() -> tuple[float, float]:
     sc = load_scenario("pick_and_place")
     assert sc.prescribed is not None
     q4, q5 = sc.prescribed.v[2]
-    reach, _ = reach_of_pose(LogLoaderModel().params, float(q4), float(q5))
-    return reach, float(sc.payload_mass or LogLoaderModel().params.payload_mass)
+    params = build_machine(sc).params
+    reach, _ = reach_of_pose(params, float(q4), float(q5))
+    return reach, float(params.payload_mass)
 
 
 def write_tables(out: Path, results: dict[Case, dict[str, Any]], grid: MapGrid) -> list[Path]:
     """Write every CSV of the report from the case results; returns the files."""
     nominal = results[paper.case()]
-    x0 = LogLoaderModel().params.suspension.natural_length
+    x0 = build_machine().params.suspension.natural_length
     fig5 = paper.link_motion_table(nominal)
     fig5["spring_natural_length_m"] = [x0] * len(fig5["t_s"])
 
@@ -341,7 +341,7 @@ def _paper_point_finding(reach: float, payload: float) -> str:
     sc = load_scenario("pick_and_place")
     assert sc.prescribed is not None
     q4, q5 = (float(v) for v in sc.prescribed.v[2])
-    tip = static_tipping_load(LogLoaderModel(), q4, q5, "compliant")
+    tip = static_tipping_load(build_machine(), q4, q5, "compliant")
     rated = RATED_FRACTION * tip
     return (
         f"The paper's task, {payload:.0f} kg at its dump pose (R = {reach:.2f} m), is "

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from tipover_core.capacity import RATED_FRACTION, pose_at_reach, static_tipping_load
-from tipover_core.model import LogLoaderModel
+from tipover_core.scenarios import build_machine
 from tipover_predictor.studies.cases import DUMP_HEIGHT, Case
 from tipover_predictor.studies.sweep import stability_grid
 
@@ -101,7 +101,7 @@ def load_chart_table(grid: MapGrid, n: int = 61) -> dict[str, Any]:
     }
     variants = [("compliant", k) for k in grid.stiffnesses] + [("rigid", float("nan"))]
     for contact, k in variants:
-        model = LogLoaderModel() if contact == "rigid" else LogLoaderModel(k_rear=k, k_front=k)
+        model = build_machine() if contact == "rigid" else build_machine(k_rear=k, k_front=k)
         for r in reaches:
             q4, q5 = pose_at_reach(model.params, float(r), DUMP_HEIGHT)
             m_tip = static_tipping_load(model, q4, q5, contact)  # type: ignore[arg-type]
