@@ -271,7 +271,7 @@ def test_params_files_hold_the_node_defaults(ros_context, node_class, params_fil
     node = cls(context=ros_context)
     with_file = cls(context=ros_context, cli_args=["--ros-args", "--params-file", str(path)])
     try:
-        values = yaml.safe_load(path.read_text())[node.get_name()]["ros__parameters"]
+        values = yaml.safe_load(path.read_text())[f"/**/{node.get_name()}"]["ros__parameters"]
         flat = {}
         for key, value in values.items():
             if isinstance(value, dict):

@@ -1,7 +1,7 @@
 # ROS parameters of the simulator node (tipover_sim.simulator_node), with their defaults.
 # Every parameter is read once at start. Use with `--ros-args --params-file simulator.yaml`
-# or from launch/sim_launch.py.
-tipover_simulator:
+# or from launch/sim_launch.py. The keys match these nodes in any namespace (/**/).
+/**/tipover_simulator:
   ros__parameters:
     machine_yaml: ""          # machine YAML (tipover_core.params format); "" = bundled paper machine
     scenario: ""              # scenario whose initial pose and payload to start from; "" = none
@@ -23,7 +23,7 @@ tipover_simulator:
     # b_front: 1.5e5          # [N*s/m] front-edge damping
     # natural_length: 0.5     # [m] spring natural length x0
 
-tipover_scenario_player:
+/**/tipover_scenario_player:
   ros__parameters:
     scenario: pick_and_place  # bundled scenario name or path of a scenario YAML
     rate_hz: 50.0             # [Hz] command rate

@@ -2,7 +2,8 @@
 
 Arguments: ``params_file`` (default: the installed config/simulator.yaml), ``scenario`` (initial
 pose and payload from a scenario; default none), ``play`` (also run the scenario player on that
-scenario, or pick_and_place if none is given).
+scenario, or pick_and_place if none is given), ``namespace`` (of both nodes and their topics,
+e.g. ``/loader2``; default: the root).
 """
 
 from pathlib import Path
@@ -34,12 +35,16 @@ def generate_launch_description() -> LaunchDescription:
                 description="scenario for the initial pose and payload",
             ),
             DeclareLaunchArgument(
+                "namespace", default_value="", description="namespace of the nodes and topics"
+            ),
+            DeclareLaunchArgument(
                 "play", default_value="false", description="also play the scenario's valve script"
             ),
             Node(
                 package="tipover_msgs_sim",
                 executable="simulator_node",
                 name="tipover_simulator",
+                namespace=LaunchConfiguration("namespace"),
                 parameters=[params_file, {"scenario": scenario}],
                 output="screen",
             ),
@@ -47,6 +52,7 @@ def generate_launch_description() -> LaunchDescription:
                 package="tipover_msgs_sim",
                 executable="scenario_player",
                 name="tipover_scenario_player",
+                namespace=LaunchConfiguration("namespace"),
                 parameters=[params_file, {"scenario": played}],
                 output="screen",
                 condition=IfCondition(LaunchConfiguration("play")),

@@ -1,7 +1,8 @@
 """Scenario player node ``tipover_scenario_player``: a scripted operator on the valves.
 
 Publishes the scenario's valve commands (``tipover_core.scenarios``) at ``rate_hz`` on
-``/valves/boom`` and ``/valves/stick`` (ValveCommand). The script's time starts at the first
+``valves/boom`` and ``valves/stick`` (ValveCommand; relative names, which a namespace
+moves). The script's time starts at the first
 tick at which both topics have ``min_subscribers`` subscribers (``tipover run``: the simulator,
 the predictor and a recorder that must see every command the predictor sees; after ``wait_s``
 one is enough), and runs on the node's clock
@@ -40,7 +41,7 @@ class ScenarioPlayer(Node):
         self._loop = declare(self, "loop", False, "restart the script when it ends")
         rate_hz = declare(self, "rate_hz", 50.0, "command rate [Hz]")
         self._pubs = [
-            self.create_publisher(ValveCommand, f"/valves/{f}", qos.VALVE) for f in FUNCTION_NAMES
+            self.create_publisher(ValveCommand, f"valves/{f}", qos.VALVE) for f in FUNCTION_NAMES
         ]
         self._gate = SubscriberGate.declared(self, self._pubs, 1, "per valve topic")
         self._start: float | None = None  # node-clock time of script time 0 [s]

@@ -1,7 +1,7 @@
 # ROS parameters of the predictor node (tipover_predictor.predictor_node), with their defaults.
 # Every parameter is read once at start. Use with `--ros-args --params-file predictor.yaml`
-# or from launch/tipover_launch.py. Alert levels: see tipover_core/alerts.py.
-tipover_predictor:
+# or from launch/tipover_launch.py. The key matches the node in any namespace (/**/). Alert levels: see tipover_core/alerts.py.
+/**/tipover_predictor:
   ros__parameters:
     machine_yaml: ""          # machine YAML; "" = bundled paper machine
     payload_kg: -1.0          # [kg] payload if known; negative or .nan = estimated online

@@ -3,7 +3,8 @@
 ``ros2 launch tipover_predictor tipover_launch.py [scenario:=safe_pick_and_place]``: the same
 loop as ``tipover run``. Arguments: ``scenario`` (default pick_and_place), ``sim_params`` and
 ``predictor_params`` (default: the installed config files), ``time_scale`` (other than 1.0
-runs every node on the simulator's /clock).
+runs every node on the simulator's /clock), ``namespace`` (of the three nodes and their topics,
+e.g. ``/loader2``, so that several machines share a domain; default: the root).
 """
 
 from pathlib import Path
@@ -22,6 +23,7 @@ def generate_launch_description() -> LaunchDescription:
     scenario = LaunchConfiguration("scenario")
     sim_params = LaunchConfiguration("sim_params")
     time_scale = LaunchConfiguration("time_scale")
+    namespace = LaunchConfiguration("namespace")
     sim_time = PythonExpression(["float('", time_scale, "') != 1.0"])
     return LaunchDescription(
         [
@@ -41,12 +43,16 @@ def generate_launch_description() -> LaunchDescription:
                 description="ROS parameters of the predictor",
             ),
             DeclareLaunchArgument(
+                "namespace", default_value="", description="namespace of the nodes and topics"
+            ),
+            DeclareLaunchArgument(
                 "time_scale", default_value="1.0", description="simulated seconds per wall second"
             ),
             Node(
                 package="tipover_msgs_sim",
                 executable="simulator_node",
                 name="tipover_simulator",
+                namespace=namespace,
                 parameters=[
                     sim_params,
                     {"scenario": scenario, "publish_clock": sim_time, "time_scale": time_scale},
@@ -57,6 +63,7 @@ def generate_launch_description() -> LaunchDescription:
                 package="tipover_predictor",
                 executable="predictor_node",
                 name="tipover_predictor",
+                namespace=namespace,
                 parameters=[LaunchConfiguration("predictor_params"), {"use_sim_time": sim_time}],
                 output="screen",
             ),
@@ -64,6 +71,7 @@ def generate_launch_description() -> LaunchDescription:
                 package="tipover_msgs_sim",
                 executable="scenario_player",
                 name="tipover_scenario_player",
+                namespace=namespace,
                 parameters=[sim_params, {"scenario": scenario, "use_sim_time": sim_time}],
                 output="screen",
             ),

@@ -13,6 +13,19 @@ def positive_int(text: str) -> int:
     return int(text)
 
 
+def namespace(text: str) -> str:
+    """A ROS namespace, absolute (``loader2`` gives ``/loader2``; ``/`` is the root)."""
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+
+    name = text if text.startswith("/") else f"/{text}"
+    try:
+        validate_namespace(name)
+    except InvalidNamespaceException as err:
+        raise argparse.ArgumentTypeError(f"not a ROS namespace: {text!r} ({err})") from None
+    return name
+
+
 def positive_float(text: str) -> float:
     """A finite number > 0."""
     try:

@@ -21,7 +21,7 @@ import argparse
 import importlib
 import sys
 
-from tipover_predictor.arg_types import positive_int
+from tipover_predictor.arg_types import namespace, positive_int
 
 # Node commands hand the rest of the command line to the node (``--ros-args -p name:=value``),
 # so they bypass argparse, which cannot pass ``--ros-args`` through a sub-command.
@@ -42,6 +42,12 @@ def _parser() -> argparse.ArgumentParser:
     launcher.add_arguments(commands.add_parser("run", help="the full loop on a scenario"))
     echo = commands.add_parser("echo", help="print a topic's messages as YAML")
     echo.add_argument("topic", help="topic name, e.g. /tipover/margin")
+    echo.add_argument(
+        "--namespace",
+        type=namespace,
+        default="/",
+        help="namespace of a relative topic name, e.g. /loader2 (default: %(default)s)",
+    )
     count = echo.add_mutually_exclusive_group()
     count.add_argument(
         "--once", action="store_const", const=1, dest="count", help="print one message and exit"
@@ -83,4 +89,4 @@ def main(argv: list[str] | None = None) -> int:
         return launcher.run(args)
     from tipover_predictor import echo
 
-    return echo.echo(args.topic, args.count)
+    return echo.echo(args.topic, args.count, args.namespace)

@@ -83,15 +83,17 @@ def _wait_for_type(node: Node, topic: str) -> str:
         rclpy.spin_once(node, timeout_sec=0.1)
 
 
-def echo(topic: str, count: int | None = None) -> int:
+def echo(topic: str, count: int | None = None, namespace: str = "/") -> int:
     """Print messages of ``topic`` until ``count`` were printed (forever if None) or Ctrl-C.
+
+    A relative ``topic`` (``tipover/margin``) is taken in ``namespace``, as the nodes' are.
 
     Returns:
         The exit code: 0, or 1 if the type cannot be imported.
     """
-    topic = topic if topic.startswith("/") else f"/{topic}"
     rclpy.init()
-    node = Node("tipover_echo", start_parameter_services=False)
+    node = Node("tipover_echo", namespace=namespace, start_parameter_services=False)
+    topic = node.resolve_topic_name(topic)
     printed = 0
 
     def on_message(msg: Any) -> None:

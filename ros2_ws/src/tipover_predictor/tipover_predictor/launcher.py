@@ -10,7 +10,9 @@ scenario player starts once the predictor gives valid margins, so the script is 
 into a void. While it runs the launcher prints one line per alert-level change and a status
 line every ``--status-period`` seconds. It stops every node (SIGINT, then SIGKILL after a
 grace period) when the scenario ends, on Ctrl-C or SIGTERM, or when a node dies; the exit
-code is 1 if a node crashed or had to be killed, else 0.
+code is 1 if a node crashed or had to be killed, else 0. With ``--namespace /loader2`` every
+node runs in that namespace (``--ros-args -r __ns:=/loader2``), so its topics are
+``/loader2/joint_states``, ``/loader2/tipover/margin``, …: several machines can share a domain.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 
 from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert
-from tipover_predictor.arg_types import positive_float
+from tipover_predictor.arg_types import namespace, positive_float
 from tipover_ros import convert, qos
 
 _LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")
@@ -80,6 +82,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "from the pid)",
     )
     parser.add_argument(
+        "--namespace",
+        type=namespace,
+        default="/",
+        help="ROS namespace of every node and topic but /clock and /diagnostics, e.g. /loader2 "
+        "(default: %(default)s)",
+    )
+    parser.add_argument(
         "--time-scale",
         type=float,
         default=1.0,
@@ -107,8 +116,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _node_argv(module: str, params: dict[str, object]) -> list[str]:
+def _node_argv(module: str, params: dict[str, object], ns: str = "/") -> list[str]:
     argv = [sys.executable, "-m", module, "--ros-args", "--log-level", "warn"]
+    if ns != "/":
+        argv += ["-r", f"__ns:={ns}"]
     for name, value in params.items():
         text = str(value).lower() if isinstance(value, bool) else str(value)
         argv += ["-p", f"{name}:={text}"]
@@ -153,14 +164,14 @@ def _fmt_s(t: float) -> str:
 class StreamPrinter(Node):
     """Prints alert changes as they come and a status line periodically (stdout)."""
 
-    def __init__(self, status_period: float) -> None:
-        """Subscribe; print a status line every ``status_period`` wall seconds."""
-        super().__init__("tipover_run", start_parameter_services=False)
+    def __init__(self, status_period: float, namespace: str = "/") -> None:
+        """Subscribe in ``namespace``; print a status line every ``status_period`` wall s."""
+        super().__init__("tipover_run", namespace=namespace, start_parameter_services=False)
         alert_qos = QoSProfile(
             depth=10, reliability=qos.ALERT.reliability, durability=qos.ALERT.durability
         )
-        self.create_subscription(TipoverAlert, "/tipover/alert", self._on_alert, alert_qos)
-        self.create_subscription(StabilityMargin, "/tipover/margin", self._on_margin, qos.MARGIN)
+        self.create_subscription(TipoverAlert, "tipover/alert", self._on_alert, alert_qos)
+        self.create_subscription(StabilityMargin, "tipover/margin", self._on_margin, qos.MARGIN)
         self.create_timer(
             status_period, self._on_status, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
@@ -227,22 +238,24 @@ def run(args: argparse.Namespace) -> int:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
     player = {"scenario": args.scenario, "loop": args.loop, **clock,
               "min_subscribers": 2 + recorder}  # fmt: skip
-    player_argv = _node_argv("tipover_sim.scenario_player", player)
+    ns = args.namespace
+    player_argv = _node_argv("tipover_sim.scenario_player", player, ns)
     children = {}
     if args.record:
+        recorder_params = {"output": args.record, **clock}
         children["recorder"] = _start(
-            _node_argv("tipover_predictor.bags.recorder_node", {"output": args.record, **clock}),
-            env,
+            _node_argv("tipover_predictor.bags.recorder_node", recorder_params, ns), env
         )
     children |= {
-        "simulator": _start(_node_argv("tipover_sim.simulator_node", simulator), env),
+        "simulator": _start(_node_argv("tipover_sim.simulator_node", simulator, ns), env),
         "predictor": _start(
-            _node_argv("tipover_predictor.predictor_node", {**machine, **clock, **predictor}), env
+            _node_argv("tipover_predictor.predictor_node", {**machine, **clock, **predictor}, ns),
+            env,
         ),
     }
     print(
         f"tipover run: {args.scenario} on ROS_DOMAIN_ID={args.domain_id} "
-        f"(watch it: ROS_DOMAIN_ID={args.domain_id} tipover echo /tipover/alert)",
+        f"(watch it: ROS_DOMAIN_ID={args.domain_id} tipover echo {ns.rstrip('/')}/tipover/alert)",
         flush=True,
     )
 
@@ -250,7 +263,7 @@ def run(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     rclpy.init(domain_id=args.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    printer = StreamPrinter(args.status_period)
+    printer = StreamPrinter(args.status_period, ns)
     problems: list[str] = []
     started = time.monotonic()
     try:

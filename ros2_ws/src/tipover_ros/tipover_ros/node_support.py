@@ -41,14 +41,14 @@ def declare(node: Node, name: str, default: T, description: str) -> T:
 
 
 def subscribe_valves(node: Node, msg_type: type, on_valve: Callable[[int, Any], None]) -> None:
-    """Subscribe ``on_valve(function, msg)`` to ``/valves/boom`` (0) and ``/valves/stick`` (1).
+    """Subscribe ``on_valve(function, msg)`` to ``valves/boom`` (0) and ``valves/stick`` (1).
 
     ``msg_type`` is ``tipover_msgs_sim.msg.ValveCommand`` (passed in: this package sits below
     the one that defines it).
     """
     for i, function in enumerate(FUNCTION_NAMES):
         node.create_subscription(
-            msg_type, f"/valves/{function}", lambda msg, i=i: on_valve(i, msg), qos.VALVE
+            msg_type, f"valves/{function}", lambda msg, i=i: on_valve(i, msg), qos.VALVE
         )
 
 

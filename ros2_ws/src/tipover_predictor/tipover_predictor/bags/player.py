@@ -28,10 +28,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
+from tipover_predictor.arg_types import namespace
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import QosDict
 from tipover_predictor.bags.reader import BagMessage, BagReader
-from tipover_predictor.bags.topics import BASE_TOPIC, IMU_TOPIC, JOINT_TOPIC, VALVE_TOPICS
+from tipover_predictor.bags.topics import (
+    BASE_TOPIC,
+    IMU_TOPIC,
+    JOINT_TOPIC,
+    PROJECT_TOPICS,
+    VALVE_TOPICS,
+    node_topic,
+)
 from tipover_ros import convert, qos
 
 INPUT_TOPICS = (JOINT_TOPIC, BASE_TOPIC, IMU_TOPIC, "/hydraulics/state", *VALVE_TOPICS)
@@ -101,7 +109,9 @@ class PlayerNode(Node):
             except (ImportError, AttributeError, ValueError):
                 self.get_logger().warning(f"not playing {name}: type {t.msgtype} is not installed")
                 continue
-            self._pubs[name] = self.create_publisher(cls, name, publisher_qos(t.offered_qos))
+            # the project's topics go to this node's namespace, as their nodes would publish them
+            ros_name = node_topic(name) if name in PROJECT_TOPICS else name
+            self._pubs[name] = self.create_publisher(cls, ros_name, publisher_qos(t.offered_qos))
         self.published = 0
 
     @property
@@ -220,6 +230,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="wait this long for discovery before playing (default: 1)",
     )
     parser.add_argument(
+        "--namespace",
+        type=namespace,
+        default="/",
+        help="play the project's topics in this namespace, e.g. /loader2 (default: %(default)s)",
+    )
+    parser.add_argument(
         "--wait-for",
         nargs="+",
         default=[],
@@ -252,7 +268,9 @@ def run(args: argparse.Namespace, context: Context | None = None) -> int:
                 print(f"tipover play: --start-offset {args.start_offset:g} s is past the end of "
                       f"{args.bag} ({span:.1f} s)", file=sys.stderr)  # fmt: skip
                 return 2
-            node = PlayerNode(reader, topics, args.exclude, args.clock, context=context)
+            node = PlayerNode(
+                reader, topics, args.exclude, args.clock, context=context, namespace=args.namespace
+            )
             if not node.topics:
                 print(f"tipover play: {args.bag}: nothing to play", file=sys.stderr)
                 return 1

@@ -2,6 +2,9 @@
 
 Subscribes with ``raw=True`` (no deserialization) to the project's topics, a given list, or
 every topic (``topics``: ``""`` | ``"/a,/b"`` | ``"*"``). The project's topics are subscribed
+by their relative names (:func:`~tipover_predictor.bags.topics.node_topic`), so a recorder in a
+namespace records that namespace's machine, and written under their root names, so that its
+bag reads as any other; other topics keep their names. The project's topics are subscribed
 at once with the QoS of their publishers (``tipover_ros.qos``), so a recorder started with the
 nodes misses none of their first messages; other topics once a publisher has been discovered,
 with a QoS adapted to the publishers' (reliable and transient-local only if all of them offer
@@ -38,7 +41,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
-from tipover_predictor.bags.topics import PROJECT_TOPICS
+from tipover_predictor.bags.topics import PROJECT_TOPICS, node_topic
 from tipover_predictor.bags.writer import BagWriter
 
 _DISCOVERY_PERIOD_S = 0.1  # how often new publishers are looked for [s]
@@ -123,7 +126,10 @@ class RecorderNode(Node):
         )
         self._queue: queue.Queue[tuple[str, bytes, int, int] | None] = queue.Queue(queue_size)
         self._lock = threading.Lock()  # guards the writer between this thread and the writer's
-        self._subs: dict[str, Any] = {}
+        self._subs: dict[str, Any] = {}  # by bag name
+        # graph name (resolved in this node's namespace) -> bag name, for the project's topics
+        self._bag_names = {self.resolve_topic_name(node_topic(t)): t for t in PROJECT_TOPICS}
+        self._graph_names = {bag: graph for graph, bag in self._bag_names.items()}
         self._types: dict[str, str] = {}
         self._skipped: set[str] = set()
         self.dropped = 0
@@ -152,10 +158,13 @@ class RecorderNode(Node):
                 self._subscribe(topic, msgtype, [profile], known=True)
 
     def _discover(self) -> None:
-        for topic, types in self.get_topic_names_and_types():
+        for graph_name, types in self.get_topic_names_and_types():
+            topic = self._bag_names.get(graph_name, graph_name)
+            if graph_name not in self._bag_names and graph_name in PROJECT_TOPICS:
+                continue  # another namespace's machine, e.g. the root's, seen from /loader2
             if topic in self._skipped or not (self._all or topic in self._wanted):
                 continue
-            offers = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+            offers = [i.qos_profile for i in self.get_publishers_info_by_topic(graph_name)]
             if not offers:
                 continue
             if topic not in self._subs:
@@ -179,7 +188,11 @@ class RecorderNode(Node):
             return
         self._types[topic] = msgtype
         self._subs[topic] = self.create_subscription(
-            cls, topic, functools.partial(self._on_message, topic), adapted_qos(offers), raw=True
+            cls,
+            self._graph_names.get(topic, topic),
+            functools.partial(self._on_message, topic),
+            adapted_qos(offers),
+            raw=True,
         )
 
     def _add_topic(self, topic: str, msgtype: str, offers: list[QoSProfile]) -> None:
@@ -189,7 +202,8 @@ class RecorderNode(Node):
     # ------------------------------------------------------------------ messages
     def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
         if topic not in self._writer.topics:  # first message of a topic subscribed up front
-            offers = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+            graph_name = self._graph_names.get(topic, topic)
+            offers = [i.qos_profile for i in self.get_publishers_info_by_topic(graph_name)]
             self._add_topic(topic, self._types[topic], offers or [PROJECT_TOPICS[topic][1]])
         if self._sim_time:
             log_ns = self.get_clock().now().nanoseconds
