@@ -16,7 +16,11 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
-SOURCES = [REPO / "ros2_ws/src/tipover_msgs_sim", REPO / "ros2_ws/src/tipover_predictor"]
+# every Python package of the workspace, as pytest's own pythonpath (pyproject.toml) has them
+SOURCES = [
+    REPO / "ros2_ws/src" / pkg
+    for pkg in ("tipover_core", "tipover_ros", "tipover_msgs_sim", "tipover_predictor")
+]
 STOP_GRACE_S = 5.0
 
 
