@@ -203,3 +203,49 @@ def test_best_effort_publisher_of_a_project_topic_is_recorded(tmp_path, processe
     for e, a in zip(sent[N - len(got) :], got, strict=True):
         assert_fields_equal(e, a)
     assert "re-subscribing" in processes.log("recorder")
+
+
+@pytest.mark.parametrize("topics", ["", "'*'"], ids=["project", "all"])  # YAML-quoted *
+def test_a_namespaced_recorder_records_its_machine_under_the_root_names(
+    tmp_path, processes, ros_context, topics
+):
+    """In /loader2 it records /loader2/joint_states as /joint_states, and not the root's."""
+    import rclpy
+
+    from tipover_predictor.bags.topics import PROJECT_TOPICS, node_topic
+
+    bag = tmp_path / "bag"
+    rec = processes.start(
+        "recorder", "tipover_predictor.bags.recorder_node", "--ros-args", "-r",
+        "__ns:=/loader2", output=str(bag), **({"topics": topics} if topics else {}),
+    )  # fmt: skip
+    profile = PROJECT_TOPICS["/joint_states"][1]
+    ours = rclpy.create_node("machine", namespace="/loader2", context=ros_context)
+    root = rclpy.create_node("other_machine", context=ros_context)
+    msg_class = type(sample_messages(0)["/joint_states"])
+    pubs = [
+        n.create_publisher(msg_class, node_topic("/joint_states"), profile) for n in (ours, root)
+    ]
+    try:
+        assert pubs[0].topic_name == "/loader2/joint_states"
+        deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+        while pubs[0].get_subscription_count() == 0:
+            assert time.monotonic() < deadline, processes.logs()
+            time.sleep(0.02)
+        time.sleep(0.5)  # with "*", time for the recorder to see (and skip) the root's topic
+        sent = [sample_messages(i)["/joint_states"] for i in range(N)]
+        for i, msg in enumerate(sent):
+            pubs[0].publish(msg)
+            pubs[1].publish(sample_messages(N + i)["/joint_states"])
+            time.sleep(0.005)
+        time.sleep(0.5)
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=15) == 0, processes.logs()
+    finally:
+        ours.destroy_node()
+        root.destroy_node()
+    got = _read(bag)
+    assert not any(t.startswith("/loader2") for t in got), sorted(got)
+    assert len(got["/joint_states"]) == N
+    for i, (e, a) in enumerate(zip(sent, _by_stamp(got["/joint_states"]), strict=True)):
+        assert_fields_equal(e, a, f"/joint_states[{i}]")

@@ -3,7 +3,8 @@
 The simulator and the scenario player wait until the predictor, the recorder and (for the
 valve commands) the simulator hear them; the live margins are then replayed offline with the
 recorded inputs, with no cycle lacking an input, bit for bit up to any stretch the node did
-not answer (it ran behind and dropped joint states).
+not answer (it ran behind and dropped joint states). In a namespace (``--namespace``) the
+whole run moves there and the bag still holds the root names.
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ valves:
 """
 
 
-def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_domain_id: int):
+@pytest.mark.parametrize("namespace", ["/", "/loader2"])
+def test_recorded_run_replays_bit_for_bit_from_its_start(
+    tmp_path: Path, ros_domain_id: int, namespace: str
+):
     from tipover_predictor.bags.compare import compare_with_recorded
     from tipover_predictor.bags.evaluate import evaluate_bag
     from tipover_predictor.bags.reader import BagReader
@@ -43,10 +47,11 @@ def test_recorded_run_replays_bit_for_bit_from_its_start(tmp_path: Path, ros_dom
     scenario.write_text(_SCENARIO)
     run = subprocess.run(
         [sys.executable, "-m", "tipover_predictor", "run", "--scenario", str(scenario),
-         "--record", str(bag), "--domain-id", str(ros_domain_id)],
+         "--record", str(bag), "--domain-id", str(ros_domain_id), "--namespace", namespace],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert run.returncode == 0, run.stdout + run.stderr
+    assert f"tipover echo {namespace.rstrip('/')}/tipover/alert" in run.stdout
     ev = evaluate_bag(bag, inputs="recorded")
     assert not ev.incomplete, f"{len(ev.incomplete)} cycles lacked inputs\n{run.stdout}"
     assert ev.joints_missing is None

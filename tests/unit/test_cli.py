@@ -29,6 +29,8 @@ def test_a_node_prints_its_help_instead_of_starting(cli, capsys, node, expected)
     ("argv", "message"),
     [(["run", "--status-period", "0"], "--status-period: must be > 0"),
      (["run", "--domain-id", "300"], "--domain-id: 300 is outside 0..101"),
+     (["run", "--namespace", "/a b"], "--namespace: not a ROS namespace: '/a b'"),
+     (["echo", "x", "--namespace", "/9x"], "--namespace: not a ROS namespace: '/9x'"),
      (["echo", "/tipover/margin", "--count", "0"], "--count: expected a whole number >= 1"),
      (["quality", "--workers", "0"], "--workers: expected a whole number >= 1")],
 )  # fmt: skip
