@@ -125,6 +125,26 @@ def test_topic_filter_and_start_offset(short_bag, processes, probe):
         assert_fields_equal(a, e)
 
 
+def test_a_namespace_moves_the_project_topics_but_not_diagnostics(short_bag, processes, probe):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+
+    from tipover_ros import qos
+
+    ours = probe.record(JointState, "/loader2/joint_states", qos.STATE)
+    root = probe.record(JointState, "/joint_states", qos.STATE)
+    diagnostics = probe.record(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+    proc = processes.start(
+        "player", "tipover_predictor.bags", "play", str(short_bag), "--namespace", "/loader2",
+        "--topics", "/joint_states", "/diagnostics", "--wait-for", "/joint_states", "/diagnostics",
+    )  # fmt: skip
+    probe.spin_while(proc, 60)
+    assert proc.returncode == 0, processes.logs()
+    assert len(ours) == len(_recorded(short_bag, "/joint_states")) > 10
+    assert root == []
+    assert len(diagnostics) == len(_recorded(short_bag, "/diagnostics")) > 0
+
+
 def test_a_looped_replay_restarts_the_predictor(short_bag, processes, probe):
     """``--loop --clock`` beside a predictor on sim time: each loop starts its stamps again.
 
