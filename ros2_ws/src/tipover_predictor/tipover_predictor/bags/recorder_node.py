@@ -2,10 +2,10 @@
 
 Subscribes with ``raw=True`` (no deserialization) to the project's topics, a given list, or
 every topic (``topics``: ``""`` | ``"/a,/b"`` | ``"*"``). The project's topics are subscribed
-by their relative names (:func:`~tipover_predictor.bags.topics.node_topic`), so a recorder in a
-namespace records that namespace's machine, and written under their root names, so that its
-bag reads as any other; other topics keep their names. The project's topics are subscribed
-at once with the QoS of their publishers (``tipover_ros.qos``), so a recorder started with the
+by their relative names (:func:`~tipover_predictor.bags.topics.node_topic`), so that a recorder
+in a namespace records that namespace's machine, and are written under their root names
+(``/joint_states``), so that its bag reads as any other; other topics keep their names. The
+project's topics are subscribed at once with the QoS of their publishers (``tipover_ros.qos``), so a recorder started with the
 nodes misses none of their first messages; other topics once a publisher has been discovered,
 with a QoS adapted to the publishers' (reliable and transient-local only if all of them offer
 it). The publishers' offered profiles go into the bag. A writer thread
