@@ -5,13 +5,14 @@ every topic (``topics``: ``""`` | ``"/a,/b"`` | ``"*"``). The project's topics a
 by their relative names (:func:`~tipover_predictor.bags.topics.node_topic`), so that a recorder
 in a namespace records that namespace's machine, and are written under their root names
 (``/joint_states``), so that its bag reads as any other; other topics keep their names. The
-project's topics are subscribed at once with the QoS of their publishers (``tipover_ros.qos``), so a recorder started with the
-nodes misses none of their first messages; other topics once a publisher has been discovered,
-with a QoS adapted to the publishers' (reliable and transient-local only if all of them offer
-it). The publishers' offered profiles go into the bag. A writer thread
-takes the messages off a bounded queue (``queue_size``; beyond it messages are dropped and
-counted, so memory stays bounded) and writes zstd chunks flushed every ``flush_s``. The log time
-of a message is its DDS reception time (the node clock with ``use_sim_time``).
+project's topics are subscribed at once with the QoS of their publishers (``tipover_ros.qos``),
+so a recorder started with the nodes misses none of their first messages; other topics once a
+publisher has been discovered, with a QoS adapted to the publishers' (reliable and
+transient-local only if all of them offer it). The publishers' offered profiles go into the
+bag. A writer thread takes the messages off a bounded queue (``queue_size``; beyond it messages
+are dropped and counted, so memory stays bounded) and writes zstd chunks flushed every
+``flush_s``. The log time of a message is its DDS reception time (the node clock with
+``use_sim_time``).
 
 SIGINT and SIGTERM stop it cleanly: subscriptions end, the queue is drained and the bag is
 closed with its index and ``metadata.yaml``. After a SIGKILL, ``tipover recover`` rebuilds
