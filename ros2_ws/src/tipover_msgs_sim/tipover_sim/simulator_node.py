@@ -105,9 +105,8 @@ class SimulatorNode(Node):
         try:
             self._stepper.set_valves(u)
         except TipoverError as err:
-            self.get_logger().warning(
-                f"rejected valves/{FUNCTION_NAMES[function]}: {err}", throttle_duration_sec=1.0
-            )
+            topic = self.resolve_topic_name(f"valves/{FUNCTION_NAMES[function]}")
+            self.get_logger().warning(f"rejected {topic}: {err}", throttle_duration_sec=1.0)
             return
         self._last_command[function] = self._stepper.t
 

@@ -32,7 +32,7 @@ import yaml
 from tipover_core import yaml_io
 from tipover_core.errors import ModelError, StateError
 from tipover_core.model import LogLoaderModel
-from tipover_core.params import MachineParams, params_from_dict
+from tipover_core.params import MachineParams, load_params, params_from_dict
 from tipover_core.simulate import Drive, SimResult, simulate
 
 
@@ -62,19 +62,13 @@ class Scenario:
     payload_mass: float | None = None
     machine: dict[str, Any] | None = None
 
-    def model(self, base: LogLoaderModel | None = None, **overrides: Any) -> LogLoaderModel:
-        """The machine for this scenario (its machine sections and payload applied).
+    def model(self, **overrides: Any) -> LogLoaderModel:
+        """The machine for this scenario: :func:`build_machine` of it on the bundled machine.
 
         Args:
-            base: the machine to start from (default: the bundled one, with this scenario's
-                ``machine`` sections merged in).
             **overrides: further :class:`MachineParams` / suspension fields to change.
         """
-        if base is None:
-            base = LogLoaderModel(machine_with(self.machine)) if self.machine else LogLoaderModel()
-        if self.payload_mass is not None:
-            overrides.setdefault("payload_mass", self.payload_mass)
-        return LogLoaderModel(base.params, **overrides) if overrides else base
+        return build_machine(self, **overrides)
 
     def run(self, model: LogLoaderModel | None = None, *, prescribed: bool = False,
             **kwargs: Any) -> SimResult:  # fmt: skip
@@ -132,14 +126,59 @@ def scenario_from_dict(d: dict[str, Any], source: str = "<dict>") -> Scenario:
         raise ModelError(f"{source}: invalid scenario ({err})") from None
 
 
-def machine_with(sections: dict[str, Any] | None) -> MachineParams:
-    """The bundled machine with some YAML sections replaced key by key.
+def build_machine(
+    scenario: Scenario | str | Path | None = None,
+    machine_yaml: str | Path | None = None,
+    **overrides: Any,
+) -> LogLoaderModel:
+    """The machine of a run: the one builder of every entry point (nodes, CLI, offline tools).
+
+    Layers, each later one winning: the machine YAML (``machine_yaml``; ``None`` or ``""``:
+    the bundled paper machine), the scenario's ``machine`` sections merged onto it key by key,
+    the scenario's ``payload_kg``, then ``overrides`` (explicit node parameters or options).
+
+    Args:
+        scenario: a :class:`Scenario`, a bundled scenario's name or a scenario file, or
+            ``None`` for none.
+        machine_yaml: path of the machine YAML to start from.
+        **overrides: :class:`MachineParams` / suspension fields, e.g. ``payload_mass`` [kg],
+            ``k_rear`` [N/m].
+
+    Raises:
+        ModelError: a file cannot be read, or a value is invalid.
+    """
+    if isinstance(scenario, (str, Path)):
+        scenario = load_scenario(scenario)
+    sections = scenario.machine if scenario is not None else None
+    params = machine_with(sections, machine_yaml or None)
+    if scenario is not None and scenario.payload_mass is not None:
+        overrides.setdefault("payload_mass", scenario.payload_mass)
+    return LogLoaderModel(params, **overrides)
+
+
+def machine_with(
+    sections: dict[str, Any] | None, machine_yaml: str | Path | None = None
+) -> MachineParams:
+    """A machine YAML (default: the bundled one) with some sections replaced key by key.
 
     Nested mappings merge, other values replace.
+
+    Raises:
+        ModelError: the file cannot be read, or the result is not a valid machine.
     """
-    data = yaml_io.safe_load(
-        resources.files("tipover_core.data").joinpath("log_loader.yaml").read_text()
-    )
+    if not sections:
+        return load_params(machine_yaml)
+    try:
+        text = (
+            Path(machine_yaml).read_text()
+            if machine_yaml is not None
+            else resources.files("tipover_core.data").joinpath("log_loader.yaml").read_text()
+        )
+        data = yaml_io.safe_load(text)
+    except (OSError, yaml.YAMLError) as err:
+        raise ModelError(f"cannot read machine parameters {machine_yaml}: {err}") from None
+    if not isinstance(data, dict):
+        raise ModelError(f"{machine_yaml}: expected a mapping at the top level")
 
     def merge(into: dict[str, Any], new: dict[str, Any]) -> None:
         for key, value in new.items():
@@ -148,7 +187,7 @@ def machine_with(sections: dict[str, Any] | None) -> MachineParams:
             else:
                 into[key] = value
 
-    merge(data, sections or {})
+    merge(data, sections)
     return params_from_dict(data)
 
 
