@@ -36,7 +36,7 @@ def test_predictor_yaml_is_the_one_the_schema_renders():
 
 
 def test_the_rendered_yaml_holds_every_default():
-    params = yaml.safe_load(render_yaml())["tipover_predictor"]["ros__parameters"]
+    params = yaml.safe_load(render_yaml())["/**/tipover_predictor"]["ros__parameters"]
     assert params == defaults()
 
 

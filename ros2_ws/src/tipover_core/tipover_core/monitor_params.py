@@ -340,8 +340,9 @@ def render_yaml() -> str:
         "# Generated from tipover_core.monitor_params (python -m tipover_core.monitor_params "
         "yaml);",
         "# tests/unit/test_monitor_params.py checks it. Every parameter is read once at start.",
-        "# Use with `--ros-args --params-file predictor.yaml` or from launch/tipover_launch.py.",
-        "tipover_predictor:",
+        "# Use with `--ros-args --params-file predictor.yaml` or from launch/tipover_launch.py;",
+        "# the key matches the node in any namespace (/**/).",
+        "/**/tipover_predictor:",
         "  ros__parameters:",
     ]
     in_thresholds = False

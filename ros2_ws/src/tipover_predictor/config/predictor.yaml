@@ -1,8 +1,9 @@
 # ROS parameters of the predictor node (tipover_predictor.predictor_node), with their defaults.
 # Generated from tipover_core.monitor_params (python -m tipover_core.monitor_params yaml);
 # tests/unit/test_monitor_params.py checks it. Every parameter is read once at start.
-# Use with `--ros-args --params-file predictor.yaml` or from launch/tipover_launch.py.
-tipover_predictor:
+# Use with `--ros-args --params-file predictor.yaml` or from launch/tipover_launch.py;
+# the key matches the node in any namespace (/**/).
+/**/tipover_predictor:
   ros__parameters:
     machine_yaml: ""          # machine YAML path; empty: the bundled paper machine
     payload_kg: -1.0          # [kg] payload mass if known; negative or NaN: estimated online

@@ -32,11 +32,12 @@ from sensor_msgs.msg import JointState
 
 from tipover_core.errors import StateError
 from tipover_core.loop import Cycle, PredictorLoop
-from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_core.monitor_config import MONITOR_KEYS
+from tipover_core.scenarios import build_machine
 from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert, ValveCommand
 from tipover_predictor import messages, parameters
+from tipover_predictor.bags.topics import node_topic
 from tipover_predictor.pitch_sources import PITCH_SOURCES
 from tipover_ros import convert, qos
 from tipover_ros.node_support import run_node, subscribe_valves
@@ -50,7 +51,7 @@ class PredictorNode(Node):
         """Build the monitor from the parameters and wire the topics; ``kwargs`` go to ``Node``."""
         super().__init__("tipover_predictor", **kwargs)
         params = parameters.declare_all(self)
-        model = LogLoaderModel(params["machine_yaml"] or None)
+        model = build_machine(machine_yaml=params["machine_yaml"])
         monitor = Monitor(model, MonitorConfig.from_dict({k: params[k] for k in MONITOR_KEYS}))
         monitor.warm_up()  # compile or load the kernels before the first message
         self.loop = PredictorLoop(monitor, params["alert_heartbeat_s"], on_reject=self._reject)
@@ -58,8 +59,8 @@ class PredictorNode(Node):
         self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
             params["pitch_source"]
         ]
-        self._pub_margin = self.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
-        self._pub_alert = self.create_publisher(TipoverAlert, "/tipover/alert", qos.ALERT)
+        self._pub_margin = self.create_publisher(StabilityMargin, "tipover/margin", qos.MARGIN)
+        self._pub_alert = self.create_publisher(TipoverAlert, "tipover/alert", qos.ALERT)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
         # inputs once the answers have their audience: a recorder then holds every answer
         # from the first, and with it the inputs the payload estimate took (evaluate --inputs
@@ -106,8 +107,8 @@ class PredictorNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
-        self.create_subscription(self._pitch_type, self._pitch_topic, self._on_pitch, qos.STATE)
+        self.create_subscription(JointState, "joint_states", self._on_joint_state, qos.STATE)
+        self.create_subscription(self._pitch_type, node_topic(self._pitch_topic), self._on_pitch, qos.STATE)
         subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:

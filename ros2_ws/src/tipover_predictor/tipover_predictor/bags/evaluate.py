@@ -49,7 +49,6 @@ import yaml
 from tipover_core import loop, yaml_io
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import ModelError, StateError
-from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_core.monitor_config import MONITOR_KEYS
 from tipover_core.monitor_params import PARAMETERS
@@ -115,8 +114,12 @@ class Settings:
             raise ModelError(f"{path}: cannot read it ({err.strerror})") from None
         except yaml.YAMLError as err:
             raise ModelError(f"{path}: not YAML ({yaml_io.describe(err)})") from None
-        node = data.get("tipover_predictor", next(iter(data.values()), None)) if (
-            isinstance(data, dict) and data) else None  # fmt: skip
+        node = None
+        if isinstance(data, dict) and data:
+            # the node's section: keyed by its name in any namespace (``/**/tipover_predictor``,
+            # ``/loader2/tipover_predictor``), or the file's only section
+            named = [v for k, v in data.items() if str(k).rsplit("/", 1)[-1] == "tipover_predictor"]
+            node = named[0] if named else (next(iter(data.values())) if len(data) == 1 else None)
         params = node.get("ros__parameters") if isinstance(node, dict) else None
         if not isinstance(params, dict):
             raise ModelError(f"{path}: not a predictor parameter file ({shape})")
@@ -249,7 +252,7 @@ class OfflinePredictor:
             )
         self.settings = settings
         self.pitch_topic, _, self._pitch_of = PITCH_SOURCES[settings.pitch_source]
-        monitor = Monitor(LogLoaderModel(settings.machine_yaml or None), settings.monitor)
+        monitor = Monitor(build_machine(machine_yaml=settings.machine_yaml), settings.monitor)
         self.loop = loop.PredictorLoop(
             monitor,
             settings.alert_heartbeat_s,
