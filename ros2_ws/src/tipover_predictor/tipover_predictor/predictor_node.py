@@ -108,7 +108,8 @@ class PredictorNode(Node):
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
         self.create_subscription(JointState, "joint_states", self._on_joint_state, qos.STATE)
-        self.create_subscription(self._pitch_type, node_topic(self._pitch_topic), self._on_pitch, qos.STATE)
+        pitch_topic = node_topic(self._pitch_topic)
+        self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, qos.STATE)
         subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:

@@ -52,6 +52,7 @@ from tipover_core.errors import ModelError, StateError
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_core.monitor_config import MONITOR_KEYS
 from tipover_core.monitor_params import PARAMETERS
+from tipover_core.scenarios import build_machine
 from tipover_predictor import messages
 from tipover_predictor.bags.errors import BagError
 from tipover_predictor.bags.metadata import qos_dict
