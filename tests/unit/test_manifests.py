@@ -26,6 +26,7 @@ ROSDEP_KEY = {
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
     "zstandard": "python3-zstandard",
+    "lz4": "python3-lz4",
 }
 """Import name -> rosdep key, where they differ (ROS packages import under their own name)."""
 
