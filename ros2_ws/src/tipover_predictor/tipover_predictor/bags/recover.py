@@ -28,7 +28,8 @@ from mcap.writer import Writer as McapWriter
 
 from tipover_predictor.bags import metadata as md
 from tipover_predictor.bags.errors import BagError
-from tipover_predictor.bags.reader import _DAMAGE, Loss, _File, bag_files, read_metadata
+from tipover_predictor.bags.mcap_file import DAMAGE, Loss, McapFile
+from tipover_predictor.bags.reader import bag_files, read_metadata
 
 log = logging.getLogger(__name__)
 
@@ -89,7 +90,7 @@ class _Channels:
 def _chunk_losses(path: Path) -> list[Loss] | None:
     """The damaged chunks of a file with a valid summary ([] when intact); None: no summary."""
     try:
-        f = _File(path)
+        f = McapFile(path)
     except BagError:
         return None
     try:
@@ -108,7 +109,7 @@ def _rebuild_from_summary(
     report = FileReport(src, rebuilt=True)
     topics: dict[str, md.TopicStats] = {}
     stats = md.FileStats(dst.name)
-    f = _File(src)
+    f = McapFile(src)
     try:
         ch = _Channels(dict(f.summary.schemas), dict(f.summary.channels))
         with dst.open("xb") as fout:
@@ -123,7 +124,7 @@ def _rebuild_from_summary(
                 for record in f.reader.iter_metadata():
                     if record.name != "rosbag2":
                         out.add_metadata(record.name, record.metadata)
-            except _DAMAGE as err:  # outside the chunks, so no CRC tells before reading it
+            except DAMAGE as err:  # outside the chunks, so no CRC tells before reading it
                 log.warning("%s: dropping the metadata records from a damaged one on (%s)",
                             src, err)  # fmt: skip
             info = md.bag_metadata(list(topics.values()), [stats])
@@ -164,13 +165,13 @@ def _rebuild(src: Path, dst: Path) -> tuple[FileReport, dict[str, md.TopicStats]
                 record = next(records)
             except StopIteration:
                 break
-            except _DAMAGE:
+            except DAMAGE:
                 break  # an incomplete record: the end of what was written
             good_end = fin.tell()
             if isinstance(record, Chunk):
                 try:
                     inner = breakup_chunk(record, validate_crc=True)
-                except _DAMAGE as err:
+                except DAMAGE as err:
                     report.corrupt_chunks += 1
                     log.warning(
                         "%s: skipping a corrupt chunk ending at byte %d (%s)", src, good_end, err
