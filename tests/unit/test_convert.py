@@ -165,6 +165,26 @@ def test_an_imu_without_a_usable_orientation_is_rejected(cv, quaternion, covaria
     assert cv.pitch_from_imu(msg)[1] == pytest.approx(-2.0 * math.atan(0.1))
 
 
+@pytest.mark.parametrize(("pitch_deg", "roll_deg"), [(100.0, 0.0), (-100.0, 0.0), (0.0, 180.0),
+                                                    (60.0, 120.0)])  # fmt: skip
+def test_an_imu_of_a_base_beyond_90_degrees_is_rejected(cv, pitch_deg, roll_deg):
+    """Asin alone read a 100° pitch as 80°: an over-pitched or upside-down base is refused."""
+    from sensor_msgs.msg import Imu
+
+    from tipover_core.errors import StateError
+
+    msg = Imu()
+    hp, hr = math.radians(pitch_deg) / 2, math.radians(roll_deg) / 2
+    o = msg.orientation  # roll about x, then pitch about y (REP-103)
+    o.x, o.y, o.z, o.w = (math.sin(hr) * math.cos(hp), math.cos(hr) * math.sin(hp),
+                          -math.sin(hr) * math.sin(hp), math.cos(hr) * math.cos(hp))  # fmt: skip
+    with pytest.raises(StateError, match="less than 90"):
+        cv.pitch_from_imu(msg)
+    hp = math.radians(80.0) / 2  # 80° is a valid (if alarming) reading
+    o.x, o.y, o.z, o.w = 0.0, math.sin(hp), 0.0, math.cos(hp)
+    assert cv.pitch_from_imu(msg)[1] == pytest.approx(-math.radians(80.0))
+
+
 def test_base_state_pitch_sign_and_heave_rate(cv, model, moving):
     """The heave rate from the kinematics matches the heave's change between two snapshots."""
     before = moving.snapshot()

@@ -124,7 +124,8 @@ def pitch_from_imu(msg: Imu) -> tuple[float, float, float]:
 
     Raises:
         StateError: the IMU gives no orientation (``orientation_covariance[0] == -1``,
-            REP-145) or one that is not a unit quaternion (within 1 %).
+            REP-145), one that is not a unit quaternion (within 1 %), or a base pitched or
+            rolled beyond 90° (its z axis pointing down: over-pitched or upside down).
     """
     o = msg.orientation
     if msg.orientation_covariance[0] == -1.0:
@@ -133,6 +134,13 @@ def pitch_from_imu(msg: Imu) -> tuple[float, float, float]:
     norm = math.sqrt(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w)
     if not abs(norm - 1.0) <= 0.01:  # also NaN
         raise StateError("IMU orientation", "a unit quaternion", round(norm, 6))
+    # The base's z axis in the world: its vertical component is below 0 when the base is
+    # pitched or rolled beyond 90° (or upside down). asin alone folds such a pitch back into
+    # ±90° (100° would read as 80°), so the full orientation decides.
+    up = 1.0 - 2.0 * (o.x * o.x + o.y * o.y)
+    if up < 0.0:
+        raise StateError("IMU orientation", "a base pitched and rolled less than 90° "
+                         "(its z axis pointing up)", round(up, 6))  # fmt: skip
     sin_pitch = max(-1.0, min(1.0, 2.0 * (o.w * o.y - o.z * o.x)))
     return stamp_to_s(msg.header.stamp), -math.asin(sin_pitch), -msg.angular_velocity.y
 
