@@ -80,15 +80,10 @@ def _parser() -> argparse.ArgumentParser:
 def _describe(args: argparse.Namespace) -> int:
     """Print the URDF of a scenario's or a machine file's machine (``tipover describe``)."""
     from tipover_core.description import urdf
-    from tipover_core.model import LogLoaderModel
-    from tipover_core.scenarios import load_scenario
+    from tipover_core.scenarios import build_machine
 
     overrides = {} if args.payload_kg is None else {"payload_mass": args.payload_kg}
-    if args.scenario:
-        base = LogLoaderModel(args.machine) if args.machine else None
-        model = load_scenario(args.scenario).model(base, **overrides)
-    else:
-        model = LogLoaderModel(args.machine or None, **overrides)
+    model = build_machine(args.scenario or None, args.machine or None, **overrides)
     sys.stdout.write(urdf(model))
     return 0
 
