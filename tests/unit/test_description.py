@@ -189,7 +189,7 @@ def test_cli_describe_prints_the_scenarios_machine(capsys):
 
     assert main(["describe", "--scenario", "pick_and_place", "--payload-kg", "1234.5"]) == 0
     text = capsys.readouterr().out
-    expected = load_scenario("pick_and_place").model(None, payload_mass=1234.5)
+    expected = load_scenario("pick_and_place").model(payload_mass=1234.5)
     assert text == description.urdf(expected)
     payload = ET.fromstring(text).find("link[@name='payload_link']/inertial/mass")
     assert float(payload.get("value")) == 1234.5
