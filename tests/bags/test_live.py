@@ -84,7 +84,7 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
         valid = []
         node.create_subscription(StabilityMargin, "/tipover/margin",
                                  lambda m: valid.append(m.level != AlertLevel.STALE),
-                                 qos.MARGIN)  # fmt: skip
+                                 qos.MARGIN_ANY)  # fmt: skip
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         deadline = time.monotonic() + READY_TIMEOUT_S

@@ -62,7 +62,7 @@ def test_plays_everything_in_order_with_timing_and_clock(short_bag, processes, p
     from tipover_ros import qos
 
     joints = probe.record(JointState, "/joint_states", qos.STATE)
-    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
     clock = probe.record(Clock, "/clock", qos.CLOCK)
     proc = processes.start(
         "player",
@@ -155,7 +155,7 @@ def test_a_looped_replay_restarts_the_predictor(short_bag, processes, probe):
     from tipover_msgs_sim.msg import StabilityMargin
     from tipover_ros import qos
 
-    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
     processes.start("predictor", "tipover_predictor.predictor_node", use_sim_time=True)
     player = processes.start(
         "player", "tipover_predictor.bags", "play", str(short_bag), "--rate", "2", "--clock",

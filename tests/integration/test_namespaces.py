@@ -62,7 +62,7 @@ def test_two_machines_in_two_namespaces_do_not_hear_each_other(launch, probe):
     rec = {}
     for ns, payload in NAMESPACES.items():
         rec[ns] = {
-            "margin": probe.record(StabilityMargin, f"{ns}/tipover/margin", qos.MARGIN),
+            "margin": probe.record(StabilityMargin, f"{ns}/tipover/margin", qos.MARGIN_ANY),
             "base": probe.record(BaseState, f"{ns}/base/state", qos.STATE),
         }
         remap = ("--ros-args", "-r", f"__ns:={ns}")
@@ -71,7 +71,7 @@ def test_two_machines_in_two_namespaces_do_not_hear_each_other(launch, probe):
             scenario="pick_and_place", payload_kg=payload,
         )  # fmt: skip
         launch.start(f"predictor_{ns[1:]}", "tipover_predictor.predictor_node", *remap)
-    root = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    root = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
 
     def valid(ns: str) -> list:
         return [m for _, m in rec[ns]["margin"] if m.level != AlertLevel.STALE]

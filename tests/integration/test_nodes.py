@@ -55,7 +55,7 @@ def _start_loop(launch, probe, scenario: str, **sim_params):
     from tipover_ros import qos
 
     rec = {
-        "margin": probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN),
+        "margin": probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY),
         "alert": probe.record(TipoverAlert, "/tipover/alert", _alert_qos()),
         "base": probe.record(BaseState, "/base/state", qos.STATE),
     }
@@ -223,7 +223,7 @@ def test_simulated_clock_runs_faster_than_real_time(launch, probe):
     clock = probe.record(
         Clock, "/clock", QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
     )
-    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
     alerts = probe.record(TipoverAlert, "/tipover/alert", _alert_qos())
     sim_params = {"scenario": "pick_and_place", "publish_clock": True, "time_scale": 2.0}
     launch.start("simulator", "tipover_sim.simulator_node", **sim_params)

@@ -93,12 +93,12 @@ def test_predictor_takes_inputs_once_its_margins_have_their_audience(probe, seco
         def subscribed() -> bool:
             return probe.node.count_subscribers("/joint_states") > 0
 
-        probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+        probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
         probe.spin_for(0.5)
         assert not subscribed(), "took inputs with one subscriber of its margins of two"
         started = time.monotonic()
         if second_listener:
-            probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+            probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
         assert probe.spin_until(subscribed, wait_s + 2.0), "never took inputs"
         waited = time.monotonic() - started
         if second_listener:

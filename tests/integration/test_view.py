@@ -125,7 +125,7 @@ def test_the_page_follows_the_predictor_and_shows_stale_when_it_stops(launch, pr
     from tipover_msgs_sim.msg import BaseState, StabilityMargin
     from tipover_ros import qos
 
-    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN_ANY)
     bases = probe.record(BaseState, "/base/state", qos.STATE)
     x0 = LogLoaderModel().params.suspension.natural_length
     launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)

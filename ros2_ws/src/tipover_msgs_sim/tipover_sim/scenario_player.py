@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -68,11 +68,25 @@ class ScenarioPlayer(Node):
             self.finished.set_result(True)
 
 
+def spin_until_finished(node: ScenarioPlayer) -> None:
+    """Spin ``node`` until its script has ended (never, with ``loop``) or rclpy shuts down.
+
+    Not ``rclpy.spin_until_future_complete``: its executor adds a done-callback to the future
+    on every wake-up, and with ``loop`` the future never completes, so they pile up (~0.8
+    MB/min at 50 Hz).
+    """
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while node.context.ok() and not node.finished.done():
+            executor.spin_once()
+    finally:
+        executor.shutdown()
+
+
 def main(args: list[str] | None = None) -> int:
     """Play the scenario until it ends (or Ctrl-C); 1 on a bad scenario or parameter."""
-    return run_node(
-        ScenarioPlayer, args, lambda node: rclpy.spin_until_future_complete(node, node.finished)
-    )
+    return run_node(ScenarioPlayer, args, spin_until_finished)
 
 
 if __name__ == "__main__":

@@ -171,7 +171,7 @@ class StreamPrinter(Node):
             depth=10, reliability=qos.ALERT.reliability, durability=qos.ALERT.durability
         )
         self.create_subscription(TipoverAlert, "tipover/alert", self._on_alert, alert_qos)
-        self.create_subscription(StabilityMargin, "tipover/margin", self._on_margin, qos.MARGIN)
+        self.create_subscription(StabilityMargin, "tipover/margin", self._on_margin, qos.MARGIN_ANY)
         self.create_timer(
             status_period, self._on_status, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )

@@ -34,11 +34,11 @@ class ViewNode(Node):
         self.state = state
         self.create_subscription(
             StabilityMargin, "tipover/margin", lambda m: state.set_margin(message_to_data(m)),
-            qos.MARGIN,
+            qos.MARGIN_ANY,
         )  # fmt: skip
         self.create_subscription(
             TipoverAlert, "tipover/alert", lambda m: state.set_alert(message_to_data(m)),
-            qos.ALERT,
+            qos.ALERT_ANY,
         )  # fmt: skip
         self.create_subscription(
             BaseState, "base/state", lambda m: state.set_base(message_to_data(m)), qos.STATE
