@@ -11,13 +11,14 @@ import threading
 import time
 
 import pytest
-from rclpy.executors import ExternalShutdownException
 
 pytestmark = pytest.mark.ros
 
 
 def test_looping_player_adds_no_callbacks_to_its_future(ros_context):
+    from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
+
     from tipover_sim.scenario_player import ScenarioPlayer, spin_until_finished
 
     rate_hz = 200.0
@@ -32,7 +33,7 @@ def test_looping_player_adds_no_callbacks_to_its_future(ros_context):
             spin_until_finished(node)
         except ExternalShutdownException:
             pass
-        except BaseException as err:  # noqa: BLE001 - reported by the assertion below
+        except BaseException as err:  # reported by the assertion below
             errors.append(err)
 
     thread = threading.Thread(target=spin)
