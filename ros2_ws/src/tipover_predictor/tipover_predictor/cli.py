@@ -4,6 +4,7 @@
 
     tipover run [--scenario NAME] [--time-scale X] ...   simulator + predictor + scenario player
     tipover echo TOPIC [--once | --count N]             print a topic as YAML
+    tipover watch [--fail-on LEVEL] [--duration S]       the predictor's level, STALE if it dies
     tipover sim [--ros-args ...]                         the simulator node alone
     tipover predict [--ros-args ...]                     the predictor node alone
     tipover play-scenario [--ros-args ...]               the scenario player alone
@@ -63,6 +64,7 @@ def _parser() -> argparse.ArgumentParser:
     from tipover_predictor.quality import add_quality_command
     from tipover_predictor.studies import add_study_commands
     from tipover_predictor.view import add_view_command
+    from tipover_predictor.watch_cli import add_watch_command
 
     describe = commands.add_parser("describe", help="print the machine's URDF")
     describe.add_argument("--scenario", help="bundled scenario name or YAML path (its machine)")
@@ -74,6 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     add_quality_command(commands)
     add_study_commands(commands)
     add_view_command(commands)
+    add_watch_command(commands)
     return parser
 
 

@@ -14,6 +14,15 @@ are dropped and counted, so memory stays bounded) and writes zstd chunks flushed
 ``flush_s``. The log time of a message is its DDS reception time (the node clock with
 ``use_sim_time``).
 
+Losses are counted per topic, not only reported: DDS message-lost events, gaps in the
+publication sequence numbers (counted while the topic has a single publisher, whose numbers
+run 1, 2, 3, ...; a number that goes back is a new publisher) and messages dropped on a full
+writer queue. A topic's loss in DDS is the larger of its message-lost count and its sequence
+gaps (one lost message can show as both). The closing log line and ``metadata.yaml``'s
+``custom_data`` (``dropped``: the total; ``dropped_by_topic``: JSON per topic) carry them.
+The subscription history (``history_depth``, default 1000: 0.5 s at 2 kHz) is sized to ride
+out executor stalls.
+
 SIGINT and SIGTERM stop it cleanly: subscriptions end, the queue is drained and the bag is
 closed with its index and ``metadata.yaml``. After a SIGKILL, ``tipover recover`` rebuilds
 the bag up to the last flushed chunk.
@@ -25,16 +34,19 @@ from __future__ import annotations
 
 import functools
 import importlib
+import json
 import queue
 import signal
 import sys
 import threading
 import time
 from collections.abc import Iterable
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,7 +58,7 @@ from tipover_predictor.bags.topics import PROJECT_TOPICS, node_topic
 from tipover_predictor.bags.writer import BagWriter
 
 _DISCOVERY_PERIOD_S = 0.1  # how often new publishers are looked for [s]
-_MIN_DEPTH = 100  # subscription queue depth at least this, to ride out executor stalls
+_MIN_DEPTH = 1000  # default history_depth: 0.5 s at 2 kHz (100 lost 1.2 % at 2 kHz under load)
 
 
 def _declare(node: Node, name: str, default: Any, description: str) -> Any:
@@ -65,14 +77,28 @@ def _message_class(msgtype: str) -> Any:
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def adapted_qos(offers: Iterable[QoSProfile]) -> QoSProfile:
+@dataclass
+class TopicLoss:
+    """Messages of one topic that did not reach the bag, by where they were lost."""
+
+    message_lost: int = 0  # DDS message-lost events (total_count_change summed)
+    sequence_gaps: int = 0  # publication sequence numbers skipped (single publisher)
+    queue_full: int = 0  # dropped because the writer queue was full
+
+    @property
+    def dropped(self) -> int:
+        """Messages lost: in DDS (the larger of the two counts of it) plus on the queue."""
+        return max(self.message_lost, self.sequence_gaps) + self.queue_full
+
+
+def adapted_qos(offers: Iterable[QoSProfile], min_depth: int = _MIN_DEPTH) -> QoSProfile:
     """A subscription QoS that matches every offered profile and misses none of their data."""
     offers = list(offers)
     reliable = all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
     latched = all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=max([_MIN_DEPTH, *(o.depth for o in offers)]),
+        depth=max([min_depth, *(o.depth for o in offers)]),
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
@@ -107,10 +133,14 @@ class RecorderNode(Node):
         split_mb = _declare(self, "split_size_mb", 0.0, "split size, 0 never [MB]")
         split_s = _declare(self, "split_duration_s", 0.0, "split duration, 0 never [s]")
         queue_size = _declare(self, "queue_size", 10000, "messages buffered for the writer")
-        if not (flush_s > 0.0 and split_mb >= 0.0 and split_s >= 0.0 and queue_size > 0):
+        self._depth = _declare(self, "history_depth", _MIN_DEPTH, "subscription history, least")
+        if not (flush_s > 0.0 and split_mb >= 0.0 and split_s >= 0.0 and queue_size > 0) or not (
+            self._depth > 0
+        ):
             raise ValueError(
-                "expected flush_s > 0, split_size_mb >= 0, split_duration_s >= 0, queue_size > 0;"
-                f" got {flush_s}, {split_mb}, {split_s}, {queue_size}"
+                "expected flush_s > 0, split_size_mb >= 0, split_duration_s >= 0, queue_size > 0,"
+                f" history_depth > 0; got {flush_s}, {split_mb}, {split_s}, {queue_size},"
+                f" {self._depth}"
             )
         self._writer = BagWriter(
             output or default_bag_name(),
@@ -133,7 +163,9 @@ class RecorderNode(Node):
         self._graph_names = {bag: graph for graph, bag in self._bag_names.items()}
         self._types: dict[str, str] = {}
         self._skipped: set[str] = set()
-        self.dropped = 0
+        self.losses: dict[str, TopicLoss] = {}  # by bag name
+        self._last_seq: dict[str, int | None] = {}  # newest publication sequence number
+        self._publishers: dict[str, int] = {}  # publishers seen by discovery, by bag name
         self.error: BaseException | None = None
         self._sim_time = self.get_parameter("use_sim_time").value
         self._thread = threading.Thread(target=self._write_loop, name="bag writer", daemon=True)
@@ -168,6 +200,7 @@ class RecorderNode(Node):
             offers = [i.qos_profile for i in self.get_publishers_info_by_topic(graph_name)]
             if not offers:
                 continue
+            self._publishers[topic] = len(offers)
             if topic not in self._subs:
                 self._subscribe(topic, types[0], offers)
             elif not _compatible(self._subs[topic].qos_profile, offers):
@@ -188,12 +221,16 @@ class RecorderNode(Node):
             self._skipped.add(topic)
             return
         self._types[topic] = msgtype
+        self.losses.setdefault(topic, TopicLoss())
         self._subs[topic] = self.create_subscription(
             cls,
             self._graph_names.get(topic, topic),
             functools.partial(self._on_message, topic),
-            adapted_qos(offers),
+            adapted_qos(offers, self._depth),
             raw=True,
+            event_callbacks=SubscriptionEventCallbacks(
+                message_lost=functools.partial(self._on_lost, topic)
+            ),
         )
 
     def _add_topic(self, topic: str, msgtype: str, offers: list[QoSProfile]) -> None:
@@ -201,7 +238,29 @@ class RecorderNode(Node):
             self._writer.add_topic(topic, msgtype, [qos_dict(o) for o in offers])
 
     # ------------------------------------------------------------------ messages
+    @property
+    def dropped(self) -> int:
+        """Messages lost on every topic so far (:class:`TopicLoss`)."""
+        return sum(loss.dropped for loss in self.losses.values())
+
+    def _on_lost(self, topic: str, status: Any) -> None:
+        self.losses[topic].message_lost += status.total_count_change
+        self.get_logger().warning(
+            f"{topic}: DDS lost {status.total_count} messages", throttle_duration_sec=1.0
+        )
+
+    def _count_gap(self, topic: str, seq: int | None) -> None:
+        """Count the sequence numbers skipped before ``seq`` (while one publisher sends)."""
+        if self._publishers.get(topic, 1) != 1:
+            self._last_seq[topic] = None  # several writers interleave their numbers
+            return
+        last = self._last_seq.get(topic)
+        if seq is not None and last is not None and seq > last + 1:
+            self.losses[topic].sequence_gaps += seq - last - 1
+        self._last_seq[topic] = seq
+
     def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
+        self._count_gap(topic, info.get("publication_sequence_number"))
         if topic not in self._writer.topics:  # first message of a topic subscribed up front
             graph_name = self._graph_names.get(topic, topic)
             offers = [i.qos_profile for i in self.get_publishers_info_by_topic(graph_name)]
@@ -213,7 +272,7 @@ class RecorderNode(Node):
         try:
             self._queue.put_nowait((topic, data, log_ns, info.get("source_timestamp") or log_ns))
         except queue.Full:
-            self.dropped += 1
+            self.losses[topic].queue_full += 1
             self.get_logger().warning(
                 f"writer queue full: {self.dropped} messages dropped", throttle_duration_sec=1.0
             )
@@ -242,12 +301,18 @@ class RecorderNode(Node):
         self._subs.clear()
         self._queue.put(None)
         self._thread.join()
+        lost = {t: loss for t, loss in self.losses.items() if loss.dropped}
+        self._writer.custom_data["dropped"] = str(self.dropped)
+        self._writer.custom_data["dropped_by_topic"] = json.dumps(
+            {t: asdict(loss) for t, loss in sorted(lost.items())}
+        )
         with self._lock:
             self._writer.close()
         total = sum(t.count for t in self._writer.topics.values())
         self.get_logger().info(
             f"{self._writer.path}: {total} messages on "
             f"{len(self._writer.topics)} topics, {self.dropped} dropped"
+            + "".join(f"; {t}: {asdict(loss)}" for t, loss in sorted(lost.items()))
         )
 
 
