@@ -17,7 +17,7 @@ import pytest
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 KILLS = 3
-READY_TIMEOUT_S = 30.0  # a predictor's first valid margin (numba compilation on a cold cache)
+READY_TIMEOUT_S = 60.0  # a predictor's first valid margin (numba compilation on a cold cache)
 STALE_BOUND_S = 2.0  # generous: the figure is printed
 
 

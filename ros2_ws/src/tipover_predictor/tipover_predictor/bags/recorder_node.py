@@ -165,7 +165,7 @@ class RecorderNode(Node):
         self._skipped: set[str] = set()
         self.losses: dict[str, TopicLoss] = {}  # by bag name
         self._last_seq: dict[str, int | None] = {}  # newest publication sequence number
-        self._publishers: dict[str, int] = {}  # publishers seen by discovery, by bag name
+        self._writer_counts: dict[str, int] = {}  # publishers seen by discovery, by bag name
         self.error: BaseException | None = None
         self._sim_time = self.get_parameter("use_sim_time").value
         self._thread = threading.Thread(target=self._write_loop, name="bag writer", daemon=True)
@@ -200,7 +200,7 @@ class RecorderNode(Node):
             offers = [i.qos_profile for i in self.get_publishers_info_by_topic(graph_name)]
             if not offers:
                 continue
-            self._publishers[topic] = len(offers)
+            self._writer_counts[topic] = len(offers)
             if topic not in self._subs:
                 self._subscribe(topic, types[0], offers)
             elif not _compatible(self._subs[topic].qos_profile, offers):
@@ -251,7 +251,7 @@ class RecorderNode(Node):
 
     def _count_gap(self, topic: str, seq: int | None) -> None:
         """Count the sequence numbers skipped before ``seq`` (while one publisher sends)."""
-        if self._publishers.get(topic, 1) != 1:
+        if self._writer_counts.get(topic, 1) != 1:
             self._last_seq[topic] = None  # several writers interleave their numbers
             return
         last = self._last_seq.get(topic)
