@@ -32,7 +32,9 @@ def test_a_node_prints_its_help_instead_of_starting(cli, capsys, node, expected)
      (["run", "--namespace", "/a b"], "--namespace: not a ROS namespace: '/a b'"),
      (["echo", "x", "--namespace", "/9x"], "--namespace: not a ROS namespace: '/9x'"),
      (["echo", "/tipover/margin", "--count", "0"], "--count: expected a whole number >= 1"),
-     (["quality", "--workers", "0"], "--workers: expected a whole number >= 1")],
+     (["quality", "--workers", "0"], "--workers: expected a whole number >= 1"),
+     (["watch", "--stale-after-ms", "100"], "--stale-after-ms: expected a number >= 200"),
+     (["watch", "--fail-on", "BAD"], "--fail-on: invalid choice: 'BAD'")],
 )  # fmt: skip
 def test_bad_option_values_are_named_before_anything_starts(cli, capsys, argv, message):
     with pytest.raises(SystemExit) as exc:

@@ -7,7 +7,6 @@ is imported only when the command runs.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from typing import Any
 
@@ -15,6 +14,22 @@ from tipover_predictor.arg_types import namespace
 
 LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")  # TipoverAlert.LEVEL_* by value
 STALE_AFTER_MS = 250.0  # default of --stale-after-ms, watch.STALE_AFTER_S [ms]
+
+
+def _stale_after_ms(text: str) -> float:
+    """``--stale-after-ms``: a watchdog no shorter than the predictor's offered deadline."""
+    from tipover_ros.qos import MARGIN_DEADLINE_S
+
+    least = MARGIN_DEADLINE_S * 1e3
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value >= least:
+        raise argparse.ArgumentTypeError(
+            f"expected a number >= {least:g} (the margin's offered deadline) [ms], got {text!r}"
+        )
+    return value
 
 
 def add_watch_command(commands: Any) -> None:
@@ -25,7 +40,7 @@ def add_watch_command(commands: Any) -> None:
     )
     p.add_argument(
         "--stale-after-ms",
-        type=float,
+        type=_stale_after_ms,
         default=STALE_AFTER_MS,
         help="no margin for this long is STALE [ms] (default: %(default)g)",
     )
@@ -61,11 +76,7 @@ def _watch(args: argparse.Namespace) -> int:
 
     end = None if args.duration is None else time.monotonic() + args.duration
     try:
-        try:
-            TipoverWatch(node, on_change, args.stale_after_ms * 1e-3)
-        except ValueError as err:
-            print(f"tipover watch: {err}", file=sys.stderr)
-            return 2
+        TipoverWatch(node, on_change, args.stale_after_ms * 1e-3)
         print(f"{time.strftime('%H:%M:%S')} STALE: no margin yet", flush=True)
         while not failed and (end is None or time.monotonic() < end):
             rclpy.spin_once(node, timeout_sec=0.1)
