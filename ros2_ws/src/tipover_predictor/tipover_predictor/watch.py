@@ -29,13 +29,16 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from tipover_core.alerts import AlertLevel
 from tipover_msgs_sim.msg import StabilityMargin, TipoverAlert
-from tipover_predictor.watch_cli import LEVEL_NAMES, STALE_AFTER_MS
 from tipover_ros import qos
 
 STALE = TipoverAlert.LEVEL_STALE
 
-STALE_AFTER_S = STALE_AFTER_MS * 1e-3
+LEVEL_NAMES = tuple(level.name for level in AlertLevel)
+"""Names of the alert levels, by value ("OK" ... "STALE")."""
+
+STALE_AFTER_S = 0.25
 """Default watchdog: no margin for this long is STALE [s] (12.5 periods at 50 Hz)."""
 
 _CHECK_PERIOD_S = 0.02  # watchdog timer period, steady clock [s]

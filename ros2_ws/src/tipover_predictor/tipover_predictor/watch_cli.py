@@ -10,10 +10,10 @@ import argparse
 import time
 from typing import Any
 
+from tipover_core.alerts import AlertLevel
 from tipover_predictor.arg_types import namespace
 
-LEVEL_NAMES = ("OK", "CAUTION", "WARNING", "DANGER", "STALE")  # TipoverAlert.LEVEL_* by value
-STALE_AFTER_MS = 250.0  # default of --stale-after-ms, watch.STALE_AFTER_S [ms]
+LEVEL_NAMES = tuple(level.name for level in AlertLevel)  # by value, as TipoverAlert.LEVEL_*
 
 
 def _stale_after_ms(text: str) -> float:
@@ -41,8 +41,7 @@ def add_watch_command(commands: Any) -> None:
     p.add_argument(
         "--stale-after-ms",
         type=_stale_after_ms,
-        default=STALE_AFTER_MS,
-        help="no margin for this long is STALE [ms] (default: %(default)g)",
+        help="no margin for this long is STALE [ms] (default: 250, watch.STALE_AFTER_S)",
     )
     p.add_argument(
         "--fail-on",
@@ -59,7 +58,7 @@ def _watch(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.node import Node
 
-    from tipover_predictor.watch import STALE, TipoverWatch
+    from tipover_predictor.watch import STALE, STALE_AFTER_S, TipoverWatch
 
     rclpy.init()
     node = Node("tipover_watch", namespace=args.namespace, start_parameter_services=False)
@@ -76,7 +75,8 @@ def _watch(args: argparse.Namespace) -> int:
 
     end = None if args.duration is None else time.monotonic() + args.duration
     try:
-        TipoverWatch(node, on_change, args.stale_after_ms * 1e-3)
+        stale_after_s = STALE_AFTER_S if args.stale_after_ms is None else args.stale_after_ms * 1e-3
+        TipoverWatch(node, on_change, stale_after_s)
         print(f"{time.strftime('%H:%M:%S')} STALE: no margin yet", flush=True)
         while not failed and (end is None or time.monotonic() < end):
             rclpy.spin_once(node, timeout_sec=0.1)
