@@ -5,10 +5,17 @@
 run, when alerts go out) with the bag's messages in their recorded (log-time) order instead
 of subscriptions: joint states, base pitch (``/base/imu`` or ``/base/state``,
 :mod:`tipover_predictor.pitch_sources`) and valve commands.
-There is no timer and no arrival clock offline: the clock is the newest input stamp the monitor
-accepted (:attr:`~tipover_core.monitor.Monitor.clock`), which ticks the loop's STALE cycles
-(at most one per cycle period, after each input that starts no cycle) and stands for the
-node's arrival clock. The same bag and settings always give the same outputs (``cycle_time``,
+The arrival clock offline is the bag's log time (when the recorder received each message), moved
+onto the stamps' clock by the first stamped message's offset (0 for a recorder on the stamps'
+clock; it bridges a wall-clock recorder of sim-time stamps): it is each input's ``received``,
+so the monitor judges "ahead of the clock" against it, as the node judges against its own.
+STALE cycles tick on the monitor's clock after each input that starts no cycle (at most one per
+cycle period, :meth:`~tipover_core.loop.PredictorLoop.on_input_clock`), and across a gap in the
+bag (no message for more than a cycle period) on the arrival clock at the cycle period, as the
+node's timer would (:meth:`~tipover_core.loop.PredictorLoop.on_clock`); the evaluation then goes
+on. Skipping much of a needed input (:data:`MAX_SKIPPED_SHARE` of a topic's messages, or one
+stretch of :data:`MAX_SKIPPED_STRETCH` of the bag's duration) is an error unless gaps are
+allowed (``allow_gaps``). The same bag and settings always give the same outputs (``cycle_time``,
 the wall-clock compute time, is written as 0). Cycles are planned in order and their rollouts
 run in batches (``batch``, a feature of the loop), which changes no bit of them: a cycle's
 rollouts depend only on its plan. A batch's rollouts run in a background thread (the compiled
@@ -166,6 +173,11 @@ _STAMP_SLACK_NS = 1_000
 """A recorded input stamp went through float seconds (sub-microsecond rounding at epoch times);
 messages are far more than this apart."""
 
+MAX_SKIPPED_SHARE = 0.05
+"""Largest share of a needed topic's messages (joint states, pitch) that may be skipped."""
+MAX_SKIPPED_STRETCH = 0.10
+"""Longest stretch of skipped messages of a needed topic, as a share of the bag's duration."""
+
 RecordedInputs = Mapping[int, tuple[int, int, int, int]]
 """Cycle stamp [ns] -> the newest pitch, boom and stick valve stamps the live node had, and
 its first joint state's [ns] (0: none)."""
@@ -275,6 +287,12 @@ class OfflinePredictor:
         """When the bag starts after the node's first joint state: by how much [s]."""
         self._took_joint = False  # with recorded inputs: a joint state was taken
         self._joint_refused = False  # the loop refused the joint state being fed
+        self._period = 1.0 / settings.monitor.rate  # the node's timer period [s]
+        self._offset: float | None = None  # stamps' clock minus log time [s]
+        self._last_arrival = -math.inf  # arrival clock of the previous message [s]
+        self._skip_from: dict[str, int] = {}  # topic -> log time [ns] of a skip run's start
+        self.skip_stretch: Counter[str] = Counter()
+        """Topic -> longest run of skipped messages, first to next taken [ns] of log time."""
 
     @property
     def monitor(self) -> Monitor:
@@ -285,6 +303,45 @@ class OfflinePredictor:
     def topics(self) -> tuple[str, ...]:
         """The topics it consumes."""
         return (JOINT_TOPIC, self.pitch_topic, *VALVE_TOPICS)
+
+    def arrival(self, log_ns: int, msg: Any) -> float:
+        """The arrival clock [s] of a message logged at ``log_ns`` (see the module docstring)."""
+        if self._offset is None:
+            stamp = getattr(getattr(msg, "header", None), "stamp", None)
+            if stamp is None or not (stamp.sec or stamp.nanosec):
+                return log_ns * 1e-9
+            self._offset = convert.stamp_to_ns(stamp) * 1e-9 - log_ns * 1e-9
+        return log_ns * 1e-9 + self._offset
+
+    def _gap_ticks(self, now: float) -> list[loop.Cycle]:
+        """The node's timer ticks since the previous message, when it is a period or more ago.
+
+        Within the normal flow of inputs none: the loop's STALE ticks follow its inputs
+        (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`).
+        """
+        done: list[loop.Cycle] = []
+        t, self._last_arrival = self._last_arrival + self._period, now
+        if not math.isfinite(t):  # the first message
+            return done
+        offset = self._offset or 0.0
+        while t < now:
+            done += self.loop.on_clock(t, tag=round((t - offset) * 1e9))
+            t += self._period
+        return done
+
+    def _track_skips(self, topic: str, log_ns: int, skipped: bool) -> None:
+        """Note the runs of skipped messages of ``topic`` (a message at ``log_ns`` [ns])."""
+        start = self._skip_from.get(topic)
+        if skipped and start is None:
+            self._skip_from[topic] = log_ns
+        elif not skipped and start is not None:
+            del self._skip_from[topic]
+            self.skip_stretch[topic] = max(self.skip_stretch[topic], log_ns - start)
+
+    def close_skips(self, end_ns: int) -> None:
+        """Close the runs of skips still open at the bag's end ``end_ns`` [ns]."""
+        for topic in list(self._skip_from):
+            self._track_skips(topic, end_ns, False)
 
     def _reject(self, topic: str, err: StateError) -> None:
         self.skipped[topic] += 1
@@ -333,7 +390,7 @@ class OfflinePredictor:
                 ):
                     break
                 held.popleft()
-                self._take(topic, msg)
+                self._take(topic, msg, self.arrival(logged, msg))
 
     def _complete(self, limits: tuple[int, int, int]) -> bool:
         """Whether the monitor now has the newest inputs the node had.
@@ -344,41 +401,52 @@ class OfflinePredictor:
         have = (round(t * 1e9) if math.isfinite(t) else 0 for t in self.monitor.input_stamps)
         return all(abs(h - w) <= _STAMP_SLACK_NS for h, w in zip(have, limits[:3], strict=False))
 
-    def _take(self, topic: str, msg: Any) -> None:
-        """Hand a pitch or valve message to the loop, as the node's subscriptions do."""
+    def _take(self, topic: str, msg: Any, received: float) -> None:
+        """Hand a pitch or valve message to the loop, as the node's subscriptions do.
+
+        ``received``: its arrival clock [s].
+        """
         if topic == self.pitch_topic:
             try:
                 fields = self._pitch_of(msg)
             except StateError as err:  # an IMU without a usable orientation
-                self.loop.reject("pitch", err)
+                self.loop.reject("pitch", err, received)
                 return
-            self.loop.on_pitch(*fields)
+            self.loop.on_pitch(*fields, received=received)
             return
-        # an unset stamp counts from its arrival, as in the node: the monitor's clock
-        clock = self.monitor.clock
-        stamp = convert.stamp_or_arrival(msg.header.stamp, clock if math.isfinite(clock) else None)
-        self.loop.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool))
+        # an unset stamp counts from its arrival, as in the node
+        stamp = convert.stamp_or_arrival(msg.header.stamp, received)
+        self.loop.on_valves(stamp, VALVE_TOPICS.index(topic), float(msg.spool), received=received)
 
     def feed(self, topic: str, log_ns: int, msg: Any) -> list[Cycle]:
         """Hand over one message; returns the cycles finished by it.
 
-        With ``batch`` 1: those it triggers, 0, 1, or timer cycles.
+        With ``batch`` 1: those it triggers, 0, 1, or timer cycles (after a gap: many).
         """
+        now = self.arrival(log_ns, msg)
+        done = self._gap_ticks(now)
+        before = self.skipped[topic]
+        done += self._handle(topic, log_ns, msg, now)
+        self._track_skips(topic, log_ns, self.skipped[topic] > before)
+        return self._cycles(done)
+
+    def _handle(self, topic: str, log_ns: int, msg: Any, now: float) -> list[loop.Cycle]:
+        """One message arriving at ``now`` [s]; the cycles finished by it."""
         if topic != JOINT_TOPIC:
-            self._take(topic, msg)
-            return self._cycles(self.loop.on_input_clock(log_ns))
+            self._take(topic, msg, now)
+            return self.loop.on_input_clock(log_ns)
         if self._first_joint_ns and not self._node_had(msg):
             return []
         try:
             fields = convert.joint_state_fields(msg)
         except StateError as err:
             self._reject(topic, err)
-            return self._cycles(self.loop.on_input_clock(log_ns))
+            return self.loop.on_input_clock(log_ns)
         self._joint_refused = False
-        done = self.loop.on_joint_state(*fields, tag=log_ns)
+        done = self.loop.on_joint_state(*fields, received=now, tag=log_ns)
         if self._joint_refused:  # the node's timer keeps ticking meanwhile
             done = self.loop.on_input_clock(log_ns)
-        return self._cycles(done)
+        return done
 
     def _before_cycle(self, stamp: float, log_ns: int) -> None:
         """With recorded inputs: hand over the inputs the live node had at this cycle.
@@ -502,6 +570,7 @@ def evaluate_bag(
     progress: bool = False,
     inputs: str = "stamps",
     batch: int = 64,
+    allow_gaps: bool = False,
 ) -> Evaluation:
     """Re-run the predictor over ``bag``; write margins and alerts to ``output`` and a CSV.
 
@@ -513,9 +582,12 @@ def evaluate_bag(
         progress: show a progress bar (stderr).
         inputs: ``stamps`` or ``recorded`` (the live node's view; needs its /tipover/margin).
         batch: cycles whose rollouts run in one parallel call.
+        allow_gaps: evaluate even a bag whose needed inputs were skipped in large part
+            (see :func:`check_skips`).
 
     Raises:
-        BagError: the bag is unreadable, lacks a needed topic, or holds no usable joint state.
+        BagError: the bag is unreadable, lacks a needed topic, holds no usable joint state, or
+            (unless ``allow_gaps``) had a large part of a needed input skipped.
         ModelError: invalid settings.
     """
     if inputs not in INPUT_MODES:
@@ -546,6 +618,7 @@ def evaluate_bag(
         truth = GroundTruth()
         cycles: list[Cycle] = []
         undecoded: Counter[str] = Counter()
+        span = [math.inf, -math.inf]  # first and last log time fed [ns]
         total = sum(reader.topics[t].count for t in held + fed)
         with _progress(total, progress) as advance:
             for stage, topics in (("held", held), ("fed", fed)):
@@ -562,11 +635,14 @@ def evaluate_bag(
                     if stage == "held":
                         predictor.preload(m.topic, m.log_ns, msg)
                         continue
+                    span = [min(span[0], m.log_ns), max(span[1], m.log_ns)]
                     if m.topic == BASE_TOPIC:
                         truth.add(msg)
                     if m.topic in predictor.topics and m.topic not in held:
                         cycles.extend(predictor.feed(m.topic, m.log_ns, msg))
             cycles.extend(predictor.flush())
+        lost = reader.lost_count  # in the chunks read: every one that holds an input
+    predictor.close_skips(int(span[1]) if math.isfinite(span[1]) else 0)
     skipped = predictor.skipped + undecoded
     if predictor.joints_missing is not None:
         log.warning(
@@ -591,9 +667,14 @@ def evaluate_bag(
     valid = sum(1 for c in cycles if c.out.level != AlertLevel.STALE)
     if not valid and skipped.get(JOINT_TOPIC):
         raise BagError(bag, f"no usable {JOINT_TOPIC}: {predictor.first_reason[JOINT_TOPIC]}")
+    if not allow_gaps:
+        counts = {t: reader.topics[t].count for t in (JOINT_TOPIC, predictor.pitch_topic)}
+        duration = (span[1] - span[0]) * 1e-9 if math.isfinite(span[0]) else 0.0
+        check_skips(bag, counts, skipped, predictor.skip_stretch, duration)
     summary = summarize(
         [c.time for c in cycles], [int(c.out.level) for c in cycles], truth, sum(skipped.values())
     )
+    summary = dataclasses.replace(summary, lost=-1 if lost is None else lost)
     # each cycle's margin message, built once for the bag and the CSV
     wanted = output is not None or csv_path is not None
     margins = [messages.stability_margin(c.out, c.time) for c in cycles] if wanted else []
@@ -604,6 +685,34 @@ def evaluate_bag(
     return Evaluation(summary, cycles, dict(skipped), predictor.incomplete,
                       predictor.joints_missing, predictor.replayed,
                       predictor.unanswered)  # fmt: skip
+
+
+def check_skips(bag: str | Path, counts: Mapping[str, int], skipped: Mapping[str, int],
+                stretch: Mapping[str, int], duration: float) -> None:  # fmt: skip
+    """Refuse an evaluation that skipped a large part of a needed input.
+
+    Args:
+        bag: the bag, for the message.
+        counts: needed topic -> its messages in the bag.
+        skipped: topic -> messages skipped (invalid or undecodable).
+        stretch: topic -> longest run of skipped messages [ns of log time].
+        duration: the bag's duration [s] (log time of the messages read).
+
+    Raises:
+        BagError: more than :data:`MAX_SKIPPED_SHARE` of a needed topic skipped, or one run of
+            skips longer than :data:`MAX_SKIPPED_STRETCH` of ``duration``.
+    """
+    hint = "; --allow-gaps evaluates it anyway"
+    for topic, n in counts.items():
+        k = skipped.get(topic, 0)
+        if n and k > MAX_SKIPPED_SHARE * n:
+            raise BagError(bag, f"skipped {k} of {n} {topic} messages ({k / n:.0%}, more than "
+                                f"{MAX_SKIPPED_SHARE:.0%}){hint}")  # fmt: skip
+        run = stretch.get(topic, 0) * 1e-9
+        if duration > 0 and run > MAX_SKIPPED_STRETCH * duration:
+            share = f"{run / duration:.0%} of {duration:.2f} s"
+            raise BagError(bag, f"skipped {topic} for {run:.2f} s on end ({share}, more than "
+                                f"{MAX_SKIPPED_STRETCH:.0%}){hint}")  # fmt: skip
 
 
 def _write_bag(path: Path, cycles: list[Cycle], margins: list[Any], settings: Settings) -> None:
