@@ -12,9 +12,13 @@ import logging
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tipover_core.errors import ModelError
 from tipover_predictor.bags.errors import BagError, UnknownTypeError
+
+if TYPE_CHECKING:
+    from tipover_predictor.bags.evaluate import Settings
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -111,21 +115,55 @@ def _clear_output(path: Path, kind: str, force: bool) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    import dataclasses
-
-    from tipover_predictor.bags.evaluate import Settings, evaluate_bag
-    from tipover_predictor.bags.reader import BagReader
-    from tipover_predictor.bags.summary import format_summary
+    from tipover_predictor.bags.evaluate import Settings
+    from tipover_predictor.bags.fleet import find_bags
 
     settings = (
         Settings.from_params_file(args.params, args.pitch_source)
         if args.params
         else Settings(pitch_source=args.pitch_source or "auto")
     )
-    bag = Path(args.bag)
-    with BagReader(bag) as reader:  # a bag at all, and what its damaged chunks took away
-        reader.check()
-        lost = reader.lost_count
+    bags = find_bags(args.bag)
+    if len(args.bag) == 1 and bags == [Path(args.bag[0])]:  # the one bag named: as ever
+        return _evaluate_one(args, bags[0], settings)
+    if not bags:
+        raise BagError(Path(args.bag[0]), "holds no bag")
+    return _evaluate_many(args, bags, settings)
+
+
+def _evaluate_many(args: argparse.Namespace, bags: list[Path], settings: Settings) -> int:
+    """Many bags: in parallel, one table (CSV and terminal); exit code 1 if any failed."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    from tipover_predictor.bags.fleet import evaluate_bags, print_table, write_csv
+
+    for flag in ("output", "csv", "compare", "no_output"):
+        if getattr(args, flag):
+            raise BagError(Path(args.bag[0]), f"--{flag.replace('_', '-')} takes one bag; "
+                           "with many, --table and --outputs")  # fmt: skip
+    if args.inputs != "stamps":
+        raise BagError(Path(args.bag[0]), "--inputs recorded takes one bag")
+    table = Path(args.table)
+    _clear_output(table, "CSV", args.force)
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    columns = ("bags", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=Console(stderr=True), disable=not progress) as bar:
+        task = bar.add_task("bags", total=len(bags))
+        rows = evaluate_bags(bags, settings, workers=args.workers, scheduler=args.scheduler,
+                             allow_gaps=args.allow_gaps, outputs=args.outputs,
+                             on_row=lambda _: bar.advance(task))  # fmt: skip
+    write_csv(table, rows)
+    print_table(rows)
+    failed = [r for r in rows if r.status == "error"]
+    print(f"table: {table}" + (f"; {len(failed)} of {len(rows)} bag(s) failed" if failed else ""))
+    return 1 if failed else 0
+
+
+def _evaluate_one(args: argparse.Namespace, bag: Path, settings: Settings) -> int:
+    from tipover_predictor.bags.evaluate import evaluate_bag
+    from tipover_predictor.bags.summary import format_summary
+
     output = args.output
     if output is None and not args.no_output:
         output = _bag_outputs(bag)
@@ -141,12 +179,13 @@ def _evaluate(args: argparse.Namespace) -> int:
         csv_path=csv_path,
         progress=progress,
         inputs=args.inputs,
+        allow_gaps=args.allow_gaps,
     )
-    print(format_summary(dataclasses.replace(ev.summary, lost=-1 if lost is None else lost)))
+    print(format_summary(ev.summary))
     if args.compare:
         from tipover_predictor.bags.compare import compare_with_recorded, format_comparison
 
-        print(format_comparison(compare_with_recorded(args.bag, ev.cycles), ev.summary.t0))
+        print(format_comparison(compare_with_recorded(bag, ev.cycles), ev.summary.t0))
     if output:
         print(f"margins and alerts: {output}" + (f", {csv_path}" if csv_path else ""))
     return 0
@@ -216,8 +255,13 @@ def add_bag_commands(subparsers: argparse._SubParsersAction) -> None:
     player.add_arguments(p)
     p.set_defaults(func=_guarded("play", _play))
 
-    p = subparsers.add_parser("evaluate", help="re-run the predictor over a bag, offline")
-    p.add_argument("bag", help="bag directory (needs /joint_states and /base/imu or /base/state)")
+    p = subparsers.add_parser("evaluate", help="re-run the predictor over bags, offline")
+    p.add_argument(
+        "bag",
+        nargs="+",
+        help="bag directory (needs /joint_states and /base/imu or /base/state); several, a "
+        "folder of bags or a glob: all of them, in parallel, into one table",
+    )
     p.add_argument("-o", "--output", help="bag of margins and alerts (default: <bag>_evaluated)")
     p.add_argument("--no-output", action="store_true", help="write no bag (only the summary)")
     p.add_argument("--csv", help="CSV of every cycle (default: next to the output bag)")
@@ -249,6 +293,28 @@ def add_bag_commands(subparsers: argparse._SubParsersAction) -> None:
         action=argparse.BooleanOptionalAction,
         default=None,
         help="progress bar (default: when stderr is a terminal)",
+    )
+    p.add_argument(
+        "--allow-gaps",
+        action="store_true",
+        help="evaluate even when over 5%% of a needed input, or a stretch over 10%% of the "
+        "bag, was skipped (else an error)",
+    )
+    p.add_argument("--workers", type=int, default=2, help="many bags: worker processes (2)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="many bags: run them on the Dask scheduler at ADDRESS (tcp://host:8786)",
+    )
+    p.add_argument(
+        "--table",
+        default="tipover_evaluate.csv",
+        help="many bags: the table's CSV (default: tipover_evaluate.csv)",
+    )
+    p.add_argument(
+        "--outputs",
+        action="store_true",
+        help="many bags: also write each <bag>_evaluated and its CSV (replaced)",
     )
     p.set_defaults(func=_guarded("evaluate", _evaluate))
 
