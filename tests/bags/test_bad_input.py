@@ -276,8 +276,12 @@ def test_joint_missing_from_some_joint_states(short_bag, tmp_path, caplog):
         return None
 
     bag = _copy(short_bag, tmp_path / "some", change=change)
+    from tipover_predictor.bags.errors import BagError
+
+    with pytest.raises(BagError, match=r"skipped 20 of 301 /joint_states messages \(7%"):
+        evaluate_bag(bag)  # more than 5 % of the joint states: an error unless gaps are allowed
     with caplog.at_level(logging.WARNING):
-        ev = evaluate_bag(bag)
+        ev = evaluate_bag(bag, allow_gaps=True)
     assert ev.summary.skipped == ev.skipped["/joint_states"] == 20
     assert "skipped 20 /joint_states message(s): joint state: expected joint 'boom_joint'" in (
         caplog.text

@@ -8,6 +8,7 @@ printed as one line naming the file (exit code 1), never as a traceback.
 from __future__ import annotations
 
 import argparse
+import glob
 import logging
 import sys
 from collections.abc import Callable
@@ -123,11 +124,15 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.params
         else Settings(pitch_source=args.pitch_source or "auto")
     )
-    bags = find_bags(args.bag)
-    if len(args.bag) == 1 and bags == [Path(args.bag[0])]:  # the one bag named: as ever
-        return _evaluate_one(args, bags[0], settings)
+    one = Path(args.bag[0])
+    if len(args.bag) == 1 and not glob.has_magic(args.bag[0]):
+        bags = find_bags(args.bag) if one.is_dir() else [one]
+        if not bags or bags == [one]:  # the one bag named (or not a bag: the reader says why)
+            return _evaluate_one(args, one, settings)
+    else:
+        bags = find_bags(args.bag)
     if not bags:
-        raise BagError(Path(args.bag[0]), "holds no bag")
+        raise BagError(one, "holds no bag")
     return _evaluate_many(args, bags, settings)
 
 
@@ -162,8 +167,11 @@ def _evaluate_many(args: argparse.Namespace, bags: list[Path], settings: Setting
 
 def _evaluate_one(args: argparse.Namespace, bag: Path, settings: Settings) -> int:
     from tipover_predictor.bags.evaluate import evaluate_bag
+    from tipover_predictor.bags.reader import BagReader
     from tipover_predictor.bags.summary import format_summary
 
+    with BagReader(bag):  # a bag at all, before outputs are named after it (reads no chunk)
+        pass
     output = args.output
     if output is None and not args.no_output:
         output = _bag_outputs(bag)

@@ -86,14 +86,19 @@ def _is_bag(path: Path) -> bool:
     """A bag folder (``metadata.yaml`` or ``.mcap`` files in it) or an ``.mcap`` file."""
     if path.is_file():
         return path.suffix == ".mcap"
-    return path.is_dir() and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")))
+    try:
+        return path.is_dir() and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")))
+    except OSError:  # unreadable: not a bag to evaluate
+        return False
 
 
 def find_bags(paths: Iterable[str]) -> list[Path]:
     """The bags that ``paths`` name, in order, each once.
 
     A path that is a bag is that bag; a folder that is not is searched for bags below it
-    (not inside a bag, and not ``*_evaluated`` outputs); a path with ``*?[`` is a glob.
+    (:data:`SEARCH_DEPTH` levels, not inside a bag, not through symlinks or hidden folders:
+    a folder named by mistake, ``/`` say, is not walked whole); a path with ``*?[`` is a
+    glob. ``*_evaluated`` outputs are taken only when named themselves.
 
     Raises:
         FileNotFoundError: a path (or glob) that names nothing.
@@ -104,20 +109,32 @@ def find_bags(paths: Iterable[str]) -> list[Path]:
         if not matches or not Path(matches[0]).exists():
             raise FileNotFoundError(2, "no such bag or folder", arg)
         for match in map(Path, matches):
+            if match.name.endswith(EVALUATED_SUFFIX) and str(match) != arg:
+                continue
             for bag in _bags_in(match):
                 found.setdefault(bag, None)
     return list(found)
 
 
-def _bags_in(path: Path) -> Iterator[Path]:
+SEARCH_DEPTH = 2
+"""How deep a folder is searched for bags: ``shifts/bag`` and ``weeks/monday/bag``."""
+
+
+def _bags_in(path: Path, depth: int = SEARCH_DEPTH) -> Iterator[Path]:
     if _is_bag(path):
         yield path
         return
-    if not path.is_dir():
+    if depth <= 0 or not path.is_dir():
         return
-    for child in sorted(path.iterdir()):
-        if child.is_dir() and not child.name.endswith(EVALUATED_SUFFIX):
-            yield from _bags_in(child)
+    try:
+        children = sorted(path.iterdir())
+    except OSError:  # an unreadable folder holds no bag we can read
+        return
+    for child in children:
+        if child.name.startswith(".") or child.name.endswith(EVALUATED_SUFFIX):
+            continue
+        if child.is_dir() and not child.is_symlink():
+            yield from _bags_in(child, depth - 1)
 
 
 def _episodes(levels: Sequence[int], level: AlertLevel) -> int:
