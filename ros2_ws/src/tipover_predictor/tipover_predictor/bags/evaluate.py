@@ -238,8 +238,10 @@ class OfflinePredictor:
     """The predictor node's loop on messages handed to it in order (no ROS, no DDS).
 
     It drives the same :class:`~tipover_core.loop.PredictorLoop` as the node; what differs is
-    the clock: there is no timer and no arrival clock offline, so the loop's STALE ticks follow
-    the monitor's own clock (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`).
+    the clock: the arrival clock is the log time (:meth:`arrival`), and there is no timer: the
+    loop's STALE ticks follow the monitor's own clock
+    (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`), and across a gap in the bag the
+    ticks a timer would have given (:meth:`~tipover_core.loop.PredictorLoop.on_clock`).
 
     Args:
         settings: the predictor's settings (``pitch_source`` must be resolved: imu|base_state).
