@@ -315,18 +315,20 @@ class OfflinePredictor:
             self._offset = convert.stamp_to_ns(stamp) * 1e-9 - log_ns * 1e-9
         return log_ns * 1e-9 + self._offset
 
-    def _gap_ticks(self, now: float) -> list[loop.Cycle]:
+    def _gap_ticks(self, now: float, stamp: float) -> list[loop.Cycle]:
         """The node's timer ticks since the previous message, when it is a period or more ago.
 
         Within the normal flow of inputs none: the loop's STALE ticks follow its inputs
-        (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`).
+        (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`). Only up to the message's
+        own ``stamp`` [s]: a recorder that stalled logs a burst of messages stamped inside
+        its gap, which the node had in time (a gap in the inputs shows in their stamps too).
         """
         done: list[loop.Cycle] = []
         t, self._last_arrival = self._last_arrival + self._period, now
         if not math.isfinite(t):  # the first message
             return done
         offset = self._offset or 0.0
-        while t < now:
+        while t < min(now, stamp):
             done += self.loop.on_clock(t, tag=round((t - offset) * 1e9))
             t += self._period
         return done
@@ -426,7 +428,8 @@ class OfflinePredictor:
         With ``batch`` 1: those it triggers, 0, 1, or timer cycles (after a gap: many).
         """
         now = self.arrival(log_ns, msg)
-        done = self._gap_ticks(now)
+        stamp = convert.stamp_to_ns(msg.header.stamp) * 1e-9
+        done = self._gap_ticks(now, stamp if stamp else now)
         before = self.skipped[topic]
         done += self._handle(topic, log_ns, msg, now)
         self._track_skips(topic, log_ns, self.skipped[topic] > before)
