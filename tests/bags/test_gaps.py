@@ -46,8 +46,11 @@ def test_a_gap_gives_stale_cycles_at_the_cycle_period(evaluations):
     assert stale and all(c in stale for c in gap)
     assert all("old" in c.out.reason for c in stale)
     period = 1.0 / 50.0  # the node's default rate_hz
-    stale_s = CUT_S[1] - CUT_S[0] - (stale[0].time - t0 - CUT_S[0])
-    assert len(stale) == pytest.approx(stale_s / period, abs=2)
+    # from stale_s after the last joint state to stale_s before the inputs resume
+    assert stale[0].time - t0 == pytest.approx(CUT_S[0] + 0.2, abs=0.03)
+    span = stale[-1].time - stale[0].time
+    assert span > CUT_S[1] - CUT_S[0] - 0.5
+    assert len(stale) == pytest.approx(span / period + 1, abs=2)
 
 
 def test_the_evaluation_goes_on_after_a_gap_and_finds_the_alerts(evaluations):
