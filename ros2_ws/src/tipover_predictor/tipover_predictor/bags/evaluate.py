@@ -319,18 +319,21 @@ class OfflinePredictor:
         """The node's timer ticks since the previous message, when it is a period or more ago.
 
         Within the normal flow of inputs none: the loop's STALE ticks follow its inputs
-        (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`). Only up to ``stale_s``
-        before the message's own ``stamp`` [s]: a recorder that stalled logs a burst of
-        messages stamped inside its gap, which the node had in time (a gap in the inputs shows
-        in their stamps too), and a joint state logged just after an input stamped later
-        must still find its cycle due (a tick at or after its stamp would take its slot).
+        (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`). Only where the stamps
+        jump by more than ``stale_s`` past the newest accepted (:attr:`Monitor.clock`), and up
+        to ``stale_s`` before the message's own ``stamp`` [s]: a recorder that stalled logs a
+        burst of messages stamped inside its gap, which the node had in time (a gap in the
+        inputs shows in their stamps too), and a joint state logged just after an input
+        stamped later must still find its cycle due (a tick at or after its stamp would take
+        its slot).
         """
         done: list[loop.Cycle] = []
         t, self._last_arrival = self._last_arrival + self._period, now
-        if not math.isfinite(t):  # the first message
+        stale = self.settings.monitor.stale
+        if not math.isfinite(t) or stamp - self.monitor.clock <= stale:  # no gap in the stamps
             return done
         offset = self._offset or 0.0
-        end = min(now, stamp) - self.settings.monitor.stale
+        end = min(now, stamp) - stale
         while t < end:
             done += self.loop.on_clock(t, tag=round((t - offset) * 1e9))
             t += self._period
