@@ -234,6 +234,15 @@ class Cycle:
     alert: bool
 
 
+GAP_S = 1.0
+"""A jump of the input stamps [s] beyond which the evaluation adds the node's timer ticks.
+
+A live node whose simulator or recorder stalled under load shows sub-second jumps whose STALE
+cycles its own timer placed on its clock, which a bag does not record; ticks placed by the log
+time there can take a slot a later joint state's cycle needs. Beyond a second every input was
+missing (a dropped chunk, a paused recorder) and the STALE cycles are what matters."""
+
+
 class OfflinePredictor:
     """The predictor node's loop on messages handed to it in order (no ROS, no DDS).
 
@@ -320,7 +329,7 @@ class OfflinePredictor:
 
         Within the normal flow of inputs none: the loop's STALE ticks follow its inputs
         (:meth:`~tipover_core.loop.PredictorLoop.on_input_clock`). Only where the stamps
-        jump by more than ``stale_s`` past the newest accepted (:attr:`Monitor.clock`), and up
+        jump by more than :data:`GAP_S` past the newest accepted (:attr:`Monitor.clock`), and up
         to ``stale_s`` before the message's own ``stamp`` [s]: a recorder that stalled logs a
         burst of messages stamped inside its gap, which the node had in time (a gap in the
         inputs shows in their stamps too), and a joint state logged just after an input
@@ -330,7 +339,7 @@ class OfflinePredictor:
         done: list[loop.Cycle] = []
         t, self._last_arrival = self._last_arrival + self._period, now
         stale = self.settings.monitor.stale
-        if not math.isfinite(t) or stamp - self.monitor.clock <= stale:  # no gap in the stamps
+        if not math.isfinite(t) or stamp - self.monitor.clock <= GAP_S:  # no gap in the stamps
             return done
         offset = self._offset or 0.0
         end = min(now, stamp) - stale
