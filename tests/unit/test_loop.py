@@ -135,7 +135,10 @@ def test_rejected_inputs_are_handed_over_by_source_and_give_stale(model):
     assert loop.on_pitch(0.11, math.nan, 0.0) is False
     assert loop.on_valves(0.11, 1, 2.0) is False
     assert loop.on_valves(0.11, 0, 0.5) is True
-    assert loop.on_joint_state(0.12, names[:1], [0.0], [0.0]) == []
+    # a rejected joint state that crosses the grid is answered at once, STALE
+    (bad,) = loop.on_joint_state(0.12, names[:1], [0.0], [0.0])
+    assert bad.time == 0.12 and bad.out.level == AlertLevel.STALE
+    assert "bad input" in bad.out.reason
     loop.reject("pitch", StateError("imu", "an orientation", "none"))
     assert [s for s, _ in seen] == ["pitch", "stick", "joint_state", "pitch"]
     (c,) = loop.on_clock(0.5)

@@ -7,9 +7,14 @@ cycles from the same messages:
 
 - a joint state whose stamp crosses the next point of the ``1/rate_hz`` grid
   (:meth:`Monitor.cycle_due`) runs a cycle at that stamp;
+- a rejected joint state whose stamp is a plausible time (finite, after the latest accepted
+  one, at most ``MAX_LEAD`` ahead of the clock) and crosses the grid runs a STALE cycle at
+  that stamp, so joint states that turn bad give STALE at the next cycle, not ``stale_s``
+  later;
 - a clock (the node's timer, :meth:`PredictorLoop.on_clock`; offline, the monitor's own clock
   after each input, :meth:`PredictorLoop.on_input_clock`) runs a STALE cycle while the joint
-  states have stopped for ``stale_s``, or while the clock is more than that behind them;
+  states have stopped for ``stale_s``, while the clock is more than that behind them, or when
+  an input was rejected since the last cycle;
 - every cycle gives a margin; an alert goes with it when its level changed or
   ``alert_heartbeat_s`` passed since the last alert (times: the cycles' own).
 
@@ -17,6 +22,9 @@ Cycles may be batched (``batch``): planned in order, their rollouts run in one p
 a background thread (the compiled kernels release the GIL) while the next batch is planned,
 and finished in order. A cycle's rollouts depend only on its plan, so batching changes no bit
 of the outputs; it only delays them (:meth:`PredictorLoop.flush` returns the rest).
+
+Grid points that passed without any cycle (the caller fell behind and its joint states were
+dropped, or came too late) are counted (:attr:`PredictorLoop.skipped`).
 
 Rejected inputs raise nothing here: the loop hands them to ``on_reject(source, error)``
 (``source``: ``joint_state``, ``pitch``, ``boom`` or ``stick``) and carries on, so one bad
@@ -33,7 +41,7 @@ from typing import Any
 
 from tipover_core.errors import StateError
 from tipover_core.frames import FUNCTION_NAMES
-from tipover_core.monitor import CyclePlan, Monitor, MonitorOutput
+from tipover_core.monitor import MAX_LEAD, CyclePlan, Monitor, MonitorOutput
 from tipover_core.predict import BranchResult, Rollout
 
 Reject = Callable[[str, StateError], None]
@@ -94,6 +102,10 @@ class PredictorLoop:
         self._period = 1.0 / monitor.config.rate
         self._next_tick = -math.inf  # the monitor's clock at which on_input_clock may tick [s]
         self._last_alert = -math.inf  # time of the last alert [s]
+        self._last_cycle = -math.inf  # time of the last cycle [s]
+        self._unanswered = False  # an input was rejected since the last cycle
+        self.skipped = 0
+        """Points of the ``1/rate_hz`` grid that passed without a cycle (see the module)."""
         self._pending: list[_Planned] = []
         # the batch whose rollouts run in the background, and the thread that runs them
         self._running: tuple[list[_Planned], Future] | None = None
@@ -117,10 +129,16 @@ class PredictorLoop:
         Returns:
             the cycles finished now (with ``batch`` 1: the one it started, if any).
         """
+        last = self.monitor.last_joint_stamp
         try:
             self.monitor.on_joint_state(stamp, names, position, velocity, effort, received)
         except StateError as err:
             self._on_reject("joint_state", err)
+            self._unanswered = True
+            clock = received if received is not None else self.monitor.clock
+            plausible = math.isfinite(stamp) and stamp > last and stamp <= clock + MAX_LEAD
+            if plausible and self.monitor.cycle_due(stamp):
+                return self._cycle(stamp, tag)  # STALE: the monitor holds the fault
             return []
         if not self.monitor.cycle_due(stamp):
             return []
@@ -135,6 +153,7 @@ class PredictorLoop:
             self.monitor.on_pitch(stamp, pitch, pitch_rate, received)
         except StateError as err:
             self._on_reject("pitch", err)
+            self._unanswered = True
             return False
         return True
 
@@ -145,6 +164,7 @@ class PredictorLoop:
             self.monitor.on_valves(stamp, function, spool, received)
         except StateError as err:
             self._on_reject(FUNCTION_NAMES[function] if function in (0, 1) else "valve", err)
+            self._unanswered = True
             return False
         return True
 
@@ -152,15 +172,17 @@ class PredictorLoop:
         """An input that failed before it got here (its message's conversion): STALE for it."""
         self.monitor.reject_input(err, received)
         self._on_reject(source, err)
+        self._unanswered = True
 
     # ------------------------------------------------------------------ clock
     def stale_due(self, now: float) -> bool:
         """Whether a clock reading ``now`` [s] calls for a STALE cycle.
 
-        That is when the joint states stopped ``stale_s`` before it, or it is that far behind
-        them (it went back).
+        That is when an input was rejected since the last cycle, the joint states stopped
+        ``stale_s`` before it, or it is that far behind them (it went back).
         """
-        return abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale
+        return (self._unanswered
+                or abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale)  # fmt: skip
 
     def on_clock(self, now: float, tag: Any = None) -> list[Cycle]:
         """A timer's tick at ``now`` [s] (the node's, every ``1/rate_hz``): STALE if due."""
@@ -180,6 +202,10 @@ class PredictorLoop:
 
     # ------------------------------------------------------------------ cycles
     def _cycle(self, now: float, tag: Any) -> list[Cycle]:
+        if math.isfinite(self._last_cycle):
+            self.skipped += max(0, math.floor((now - self._last_cycle) / self._period + 1e-6) - 1)
+        self._last_cycle = max(self._last_cycle, now)
+        self._unanswered = False
         self._pending.append((tag, now, self.monitor.plan(now)))
         if len(self._pending) < self._batch:
             return []

@@ -66,6 +66,7 @@ from tipover_core.alerts import AlertStateMachine, PredictionSummary
 from tipover_core.errors import StateError
 from tipover_core.hydraulics import function_speeds
 from tipover_core.hypotheses import BAND, Hypotheses, band_turn, hypothesis_parameters
+from tipover_core.input_limits import STROKE_SLACK, effort_limits, joint_limits
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor_config import MonitorConfig
 from tipover_core.monitor_estimate import estimate_state, payload_in_use, update_payload
@@ -74,13 +75,11 @@ from tipover_core.monitor_inputs import (
     MAX_LEAD,
     PITCH_GUARD,
     RATE_LIMIT,
-    STROKE_SLACK,
     VALVE_DELAY,
     InputStamps,
     MonitorInputs,
-    joint_limits,
 )
-from tipover_core.monitor_output import CyclePlan, MonitorOutput, stale_output
+from tipover_core.monitor_output import CyclePlan, EstimatorHealth, MonitorOutput, stale_output
 from tipover_core.payload import PayloadEstimator
 from tipover_core.predict import (
     BRANCH_HOLD,
@@ -100,6 +99,7 @@ __all__ = [
     "STROKE_SLACK",
     "VALVE_DELAY",
     "CyclePlan",
+    "EstimatorHealth",
     "InputStamps",
     "Monitor",
     "MonitorConfig",
@@ -125,15 +125,19 @@ class Monitor:
         self._full_speed = function_speeds(model.hp, 0.3, -1.3)
         self._back = model.hydraulics.holding_back_pressure
         self._joint_limits = joint_limits(model)
+        self._effort_limits = effort_limits(model)
         self.restarts = 0
         """How often a clock that started again made the monitor start over."""
+        self.health = EstimatorHealth()
+        """Estimator resets so far (:meth:`PayloadEstimator.heal`), kept over restarts."""
         self._start()
 
     def _start(self) -> None:
         """Forget every input and estimate: the state of a new monitor."""
         self.alerts = AlertStateMachine(self.config.thresholds)
         self.payload = PayloadEstimator(self.model, prior_mass=self.config.payload)
-        self.inputs = MonitorInputs(self.config, self._joint_limits, self._full_speed)
+        self.inputs = MonitorInputs(self.config, self._joint_limits, self._effort_limits,
+                                    self._full_speed)
         """The inputs accepted since the (re)start."""
         self._band = Hypotheses()
 
@@ -250,11 +254,16 @@ class Monitor:
         inp = self.inputs
         stamps = inp.input_stamps
         update_payload(self.payload, inp)
+        # a broken estimate heals at once (back to its prior: the monitor then uses the
+        # nominal payload with its band of hypotheses, as before the estimate converged)
+        healed = self.payload.heal()
+        if healed:
+            self.health = EstimatorHealth(self.health.resets + 1, healed)
         mass, std, half = payload_in_use(self.config, self.model, self.payload)
         reason = inp.stale_reason(now)
         if reason:
             return CyclePlan(
-                now, t0, reason, stamps, mass=mass,
+                now, t0, reason, stamps, mass=mass, health=self.health,
                 stamp=inp.joint[0] if inp.joint is not None else math.nan,
                 pitch=inp.pitch[1] if inp.pitch is not None else math.nan,
             )  # fmt: skip
@@ -277,7 +286,7 @@ class Monitor:
         return CyclePlan(
             now=now, started=t0, stale="", inputs=stamps, rollouts=tuple(rollouts), band=band,
             stamp=stamp, pitch=pitch, mass=mass, std=std, margins=s.margins,
-            edge_forces=s.edge_forces, edge_lift=s.edge_lift,
+            edge_forces=s.edge_forces, edge_lift=s.edge_lift, health=self.health,
         )  # fmt: skip
 
     def finish(self, plan: CyclePlan, results: Sequence[BranchResult]) -> MonitorOutput:
@@ -308,5 +317,5 @@ class Monitor:
             time_to_liftoff_spread=lift_spread, time_to_no_return=both.time_to_no_return,
             time_to_tipover=worst.time_to_no_return, payload_mass=plan.mass,
             payload_mass_std=plan.std, cycle_time=time.perf_counter() - plan.started,
-            inputs=plan.inputs,
+            inputs=plan.inputs, health=plan.health,
         )  # fmt: skip

@@ -23,8 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from tipover_core.errors import StateError
-from tipover_core.hydraulics import stroke_limits
-from tipover_core.model import LogLoaderModel
+from tipover_core.input_limits import STROKE_SLACK
 from tipover_core.monitor_config import MonitorConfig
 from tipover_core.predict import spool_from_velocity
 
@@ -46,9 +45,6 @@ RATE_LIMIT = 2.0 * math.pi
 any scenario reaches (the stick 1.9 rad/s, a falling base 0.95 rad/s). Beyond it a sample is
 a sensor fault, and one such sample would wreck the payload estimate."""
 
-STROKE_SLACK = 0.05
-"""A joint angle that puts its piston this far [m] beyond an end stop is impossible: the
-cushion gives 0.6 mm under the cylinder's stall force."""
 
 
 class InputStamps(NamedTuple):
@@ -64,29 +60,25 @@ class InputStamps(NamedTuple):
     first_joint: float = -math.inf
 
 
-def joint_limits(model: LogLoaderModel) -> tuple[tuple[float, float], ...]:
-    """Possible angles [rad] of the boom and stick: their pistons within ``STROKE_SLACK``."""
-    return tuple(
-        stroke_limits(model.hp, j, c.joint_range, STROKE_SLACK)
-        for j, c in enumerate((model.hydraulics.boom, model.hydraulics.stick))
-    )
-
-
 class MonitorInputs:
     """The inputs one monitor accepted since it (re)started.
 
     Args:
         config: the monitor's settings (joint names, ``stale_s``, ``deadman_s``, ``rate_hz``).
-        limits: possible boom and stick angles [rad] (:func:`joint_limits`).
+        limits: possible boom and stick angles [rad]
+            (:func:`~tipover_core.input_limits.joint_limits`).
+        efforts: largest possible boom and stick efforts [N·m]
+            (:func:`~tipover_core.input_limits.effort_limits`).
         full_speed: the joint speeds [rad/s] at full spool opening, to infer the spools from
             when no valve command came.
     """
 
     def __init__(self, config: MonitorConfig, limits: tuple[tuple[float, float], ...],
-                 full_speed: np.ndarray) -> None:  # fmt: skip
+                 efforts: tuple[float, float], full_speed: np.ndarray) -> None:  # fmt: skip
         """No input yet; see the class docstring for the arguments."""
         self.config = config
         self._joint_limits = limits
+        self._effort_limits = efforts
         self._full_speed = full_speed
         self.joint: tuple[float, np.ndarray, np.ndarray, tuple[float, float] | None] | None = None
         """The latest joint state: stamp [s], q4 q5 [rad], their rates [rad/s], efforts [N·m]."""
@@ -104,6 +96,9 @@ class MonitorInputs:
         self._first_joint = -math.inf
         self._clock = -math.inf  # newest stamp of an accepted input [s]
         self._fault: tuple[float, str] | None = None
+        self.lag = 0.0
+        """How long after its stamp the latest accepted joint state arrived [s] (0 when the
+        caller gave no arrival time): how far the caller runs behind its inputs."""
         self._next_cycle = -math.inf
 
     @property
@@ -168,7 +163,8 @@ class MonitorInputs:
 
         Raises:
             StateError: a joint is missing or named twice, values are non-finite or impossible
-                (a piston beyond its end stop, a rate beyond ``RATE_LIMIT``), arrays are
+                (a piston beyond its end stop, a rate beyond ``RATE_LIMIT``, an effort beyond
+                what the machine can produce: :mod:`tipover_core.input_limits`), arrays are
                 inconsistent, the stamp is not later than the previous one or far ahead of
                 the clock. The monitor then reports STALE with that reason until valid input
                 returns. (A stamp ``CLOCK_RESTART`` before the previous one is the monitor's
@@ -201,6 +197,13 @@ class MonitorInputs:
                          (q.tolist(), qd.tolist()))  # fmt: skip
         if eff is not None and not all(math.isfinite(e) for e in eff):
             self._reject(received, "joint state", "finite efforts", eff)
+        if eff is not None:
+            for name, e, limit in zip(self.config.joint_names, eff, self._effort_limits,
+                                      strict=True):  # fmt: skip
+                if abs(e) > limit:
+                    self._reject(received, f"joint {name!r} effort",
+                                 f"within ±{limit:.4g} N·m (what its reliefs and linkage "
+                                 "can produce)", e)  # fmt: skip
         for j, name in enumerate(self.config.joint_names):
             lo, hi = self._joint_limits[j]
             if not lo <= q[j] <= hi:
@@ -217,6 +220,7 @@ class MonitorInputs:
         if self.joint is None:
             self._first_joint = stamp
         self.joint = (stamp, q, qd, eff)
+        self.lag = received - stamp if received is not None else 0.0
         self._clock = max(self._clock, stamp)
         if eff is not None:
             self._efforts.append(self.joint)  # type: ignore[arg-type]
@@ -226,8 +230,9 @@ class MonitorInputs:
         """Take the base pitch q3 [rad, nose up] and its rate [rad/s] (``received``: see above).
 
         Raises:
-            StateError: non-finite, beyond ±90° or ``RATE_LIMIT``, out of order, or stamped far
-                ahead of the clock.
+            StateError: non-finite, beyond ±90° or ``RATE_LIMIT``, out of order, a second value
+                at the previous stamp (two sources on one topic), or stamped far ahead of the
+                clock.
         """
         if math.isfinite(stamp):
             self._newest[0] = max(self._newest[0], stamp)
@@ -242,6 +247,12 @@ class MonitorInputs:
         if self.pitch is not None and stamp < self.pitch[0]:
             self._reject(received, "base pitch stamp", f"not before {self.pitch[0]:.6f} s",
                          stamp)  # fmt: skip
+        if self.pitch is not None and stamp == self.pitch[0] and self.pitch[1:] != (pitch,
+                                                                                  pitch_rate):
+            # one sensor gives one value per instant: two values mean two sources mixed
+            self._reject(received, "base pitch", f"one value at {stamp:.6f} s (two sources on "
+                         f"one topic?) like the previous {self.pitch[1:]}",
+                         (pitch, pitch_rate))  # fmt: skip
         self.pitch = (stamp, pitch, pitch_rate)
         self._pitch_history.append(self.pitch)
         self._clock = max(self._clock, stamp)
@@ -293,8 +304,10 @@ class MonitorInputs:
     def stale_reason(self, now: float) -> str:
         """Why a cycle at ``now`` [s] reports STALE ('' when it need not).
 
-        No joint state or pitch yet, a rejected input within ``stale_s``, or inputs older
-        than ``stale_s`` (or the clock that far behind the joint states).
+        No joint state or pitch yet, a rejected input within ``stale_s``, inputs older than
+        ``stale_s`` (or the clock that far behind the joint states), or the latest joint
+        state arrived more than ``stale_s`` after its stamp (the caller falls behind: its
+        answers would come too late to act on).
         """
         c = self.config
         if self.joint is None:
@@ -308,6 +321,9 @@ class MonitorInputs:
             return f"joint state is {age:.3f} s old (limit {c.stale:.3f} s)"
         if age < -c.stale:
             return f"the clock is {-age:.3f} s behind the last joint state"
+        if self.lag > c.stale:
+            return (f"the predictor runs behind: the joint state arrived {self.lag:.3f} s "
+                    f"after its stamp (limit {c.stale:.3f} s)")  # fmt: skip
         age = now - self.pitch[0]
         if age > c.stale:
             return f"base pitch is {age:.3f} s old (limit {c.stale:.3f} s)"

@@ -12,11 +12,24 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from tipover_core.alerts import AlertLevel
 from tipover_core.monitor_inputs import InputStamps
 from tipover_core.predict import BRANCH_NONE, Rollout
 from tipover_core.stability import Margins
+
+
+class EstimatorHealth(NamedTuple):
+    """How the monitor's estimators fared (cumulative since the monitor was built).
+
+    Attributes:
+        resets: how often an estimator was found with a non-finite or absurd state and reset.
+        last: why the latest reset happened ('' if none yet).
+    """
+
+    resets: int = 0
+    last: str = ""
 
 
 @dataclass(frozen=True)
@@ -25,7 +38,7 @@ class CyclePlan:
 
     ``stale`` is the reason when the cycle reports STALE (no rollouts then). ``rollouts`` are
     the nominal hold and stop branches — one rollout for both when every spool is at neutral
-    already — then the hypothesis ``band``, if any.
+    already — then the hypothesis ``band``, if any. ``health`` is as in :class:`MonitorOutput`.
     """
 
     now: float  # [s]
@@ -41,6 +54,7 @@ class CyclePlan:
     margins: Margins | None = None
     edge_forces: tuple[float, float] = (math.nan, math.nan)
     edge_lift: tuple[float, float] = (math.nan, math.nan)
+    health: EstimatorHealth = EstimatorHealth()
 
 
 @dataclass(frozen=True)
@@ -72,6 +86,7 @@ class MonitorOutput:
     payload_mass_std: float  # [kg]
     cycle_time: float  # compute time of this cycle [s]
     inputs: InputStamps  # newest input stamps received when the cycle ran
+    health: EstimatorHealth  # estimator resets so far
 
     @property
     def level_name(self) -> str:
@@ -98,5 +113,5 @@ def stale_output(plan: CyclePlan, level: AlertLevel, reason: str, changed: bool,
         predicted_min_margin_spread=nan, predicted_peak_pitch=nan, time_to_liftoff=nan,
         time_to_liftoff_spread=nan, time_to_no_return=nan, time_to_tipover=nan,
         payload_mass=plan.mass, payload_mass_std=nan,
-        cycle_time=time.perf_counter() - plan.started, inputs=plan.inputs,
+        cycle_time=time.perf_counter() - plan.started, inputs=plan.inputs, health=plan.health,
     )  # fmt: skip

@@ -279,6 +279,7 @@ class PayloadEstimator:
         self._X = np.zeros((NCH, 2))
         self._u = np.empty(NCH)
         self._S = np.empty(_NS)
+        self._resets = 0
         self.reset()
 
     @property
@@ -290,6 +291,38 @@ class PayloadEstimator:
     def rejected(self) -> int:
         """Number of samples skipped as bad since the last :meth:`reset`."""
         return self._rejected
+
+    @property
+    def resets(self) -> int:
+        """How often :meth:`heal` found the state broken and reset it (since construction)."""
+        return self._resets
+
+    def heal(self) -> str:
+        """Reset the estimator if its state is non-finite or absurd; why, or '' if sound.
+
+        Sound means: finite filters and sums, a non-negative information ``a``, a finite
+        spread, and a raw estimate ``m̂`` within ``[-max_mass, 2 max_mass]`` (the reported mass
+        is clipped to ``[0, max_mass]``; a raw value that far outside comes from inputs no
+        payload explains, and the sums that made it would take minutes to forget). Inputs
+        are range-checked at the monitor's door, so this is the second line: a reset costs
+        the estimate (back to the prior, not converged) rather than leaving it broken.
+        """
+        S = self._S
+        core = S[[_S_A, _S_B, _S_MASS, _S_RES, _S_N, _S_DT]]
+        if not (np.isfinite(self._X).all() and np.isfinite(core).all()):
+            reason = "non-finite state"
+        elif S[_S_A] < 0.0:
+            reason = f"negative information {S[_S_A]!r}"
+        elif not -self.max_mass <= S[_S_MASS] <= 2.0 * self.max_mass:
+            reason = (f"raw estimate {S[_S_MASS]:.4g} kg outside "
+                      f"[{-self.max_mass:.0f}, {2.0 * self.max_mass:.0f}] kg")  # fmt: skip
+        elif not math.isfinite(self.estimate().std):
+            reason = "non-finite spread"
+        else:
+            return ""
+        self._resets += 1
+        self.reset()
+        return f"payload estimate reset ({reason})"
 
     def reset(self) -> None:
         """Forget all data (back to the prior) and empty the filters."""
