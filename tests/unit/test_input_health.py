@@ -1,5 +1,8 @@
-"""Issue #17 items 1, 4, 8, 11 in the core: input ranges, estimators that heal, two sources,
-STALE at the next cycle after a rejected input, and a loop that says when it falls behind."""
+"""Issue #17 items 1, 4, 8, 11 in the core.
+
+Input ranges, estimators that heal, two sources, STALE at the next cycle after a rejected
+input, and a loop that says when it falls behind.
+"""
 
 from __future__ import annotations
 
@@ -87,7 +90,7 @@ def test_one_absurd_effort_leaves_the_warning_time_and_the_payload_std(effort):
 
     On the code before, 1e300 made the estimate NaN for good (WARNING after lift-off).
     """
-    sc, r = heavy()
+    _, r = heavy()
     clean = _run_heavy()
     i = int(np.searchsorted(r.t, 3.0 - 1e-9))
     hit = _run_heavy({3.0: (effort, float(r.torques[i, 1]))})
@@ -182,10 +185,9 @@ def test_a_rejected_pitch_is_answered_by_the_next_clock_tick(model):
 # ------------------------------------------------------------------ item 4: two sources
 def test_two_pitch_values_at_one_stamp_are_two_sources(model):
     """Two IMUs on one topic sampled at the same instants give two values per stamp."""
-    loop = PredictorLoop(Monitor(model), alert_heartbeat=1.0)
-    _steady(loop, model, 0.5)
     seen: list[StateError] = []
-    loop._on_reject = lambda s, e: seen.append(e)  # noqa: SLF001
+    loop = PredictorLoop(Monitor(model), 1.0, on_reject=lambda s, e: seen.append(e))
+    _steady(loop, model, 0.5)
     q = model.static_equilibrium(0.9, -2.2)
     assert loop.on_pitch(0.5, q[2], 0.0) is True  # the same sample again: one source
     assert loop.on_pitch(0.5, q[2] + 0.05, 0.0) is False

@@ -114,7 +114,8 @@ class PredictorLoop:
     # ------------------------------------------------------------------ inputs
     def on_joint_state(self, stamp: float, names: Sequence[str], position: Sequence[float],
                        velocity: Sequence[float], effort: Sequence[float] = (),
-                       received: float | None = None, tag: Any = None) -> list[Cycle]:  # fmt: skip
+                       received: float | None = None, tag: Any = None,
+                       queued: float = 0.0) -> list[Cycle]:  # fmt: skip
         """Take a joint state (see :meth:`Monitor.on_joint_state`); runs a cycle when due.
 
         Args:
@@ -125,13 +126,15 @@ class PredictorLoop:
             effort: joint torques [N·m], or empty.
             received: the caller's clock at its arrival [s], if it has one.
             tag: carried to the cycle it starts.
+            queued: how long it waited in the caller's queue [s] (a node's wall clock).
 
         Returns:
             the cycles finished now (with ``batch`` 1: the one it started, if any).
         """
         last = self.monitor.last_joint_stamp
         try:
-            self.monitor.on_joint_state(stamp, names, position, velocity, effort, received)
+            self.monitor.on_joint_state(stamp, names, position, velocity, effort, received,
+                                        queued)  # fmt: skip
         except StateError as err:
             self._on_reject("joint_state", err)
             self._unanswered = True
@@ -181,8 +184,8 @@ class PredictorLoop:
         That is when an input was rejected since the last cycle, the joint states stopped
         ``stale_s`` before it, or it is that far behind them (it went back).
         """
-        return (self._unanswered
-                or abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale)  # fmt: skip
+        stopped = abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale
+        return self._unanswered or stopped
 
     def on_clock(self, now: float, tag: Any = None) -> list[Cycle]:
         """A timer's tick at ``now`` [s] (the node's, every ``1/rate_hz``): STALE if due."""

@@ -136,8 +136,9 @@ class Monitor:
         """Forget every input and estimate: the state of a new monitor."""
         self.alerts = AlertStateMachine(self.config.thresholds)
         self.payload = PayloadEstimator(self.model, prior_mass=self.config.payload)
-        self.inputs = MonitorInputs(self.config, self._joint_limits, self._effort_limits,
-                                    self._full_speed)
+        self.inputs = MonitorInputs(
+            self.config, self._joint_limits, self._effort_limits, self._full_speed
+        )
         """The inputs accepted since the (re)start."""
         self._band = Hypotheses()
 
@@ -182,10 +183,12 @@ class Monitor:
         velocity: Sequence[float],
         effort: Sequence[float] = (),
         received: float | None = None,
+        queued: float = 0.0,
     ) -> None:
         """Take a joint state (boom and stick among ``names``; rad, rad/s, N·m).
 
-        ``received`` is the caller's clock at its arrival [s], if it has one.
+        ``received`` is the caller's clock at its arrival [s], if it has one; ``queued`` how
+        long it waited in the caller's queue [s] (see :meth:`MonitorInputs.on_joint_state`).
 
         Raises:
             StateError: see :meth:`MonitorInputs.on_joint_state`; the monitor then reports
@@ -200,7 +203,7 @@ class Monitor:
             raise StateError("joint state stamp",
                              f"later than the previous {previous:.6f} s (the clock started "
                              "again: the monitor starts over)", stamp)  # fmt: skip
-        self.inputs.on_joint_state(stamp, names, position, velocity, effort, received)
+        self.inputs.on_joint_state(stamp, names, position, velocity, effort, received, queued)
 
     def on_pitch(self, stamp: float, pitch: float, pitch_rate: float,
                  received: float | None = None) -> None:  # fmt: skip

@@ -46,7 +46,6 @@ any scenario reaches (the stick 1.9 rad/s, a falling base 0.95 rad/s). Beyond it
 a sensor fault, and one such sample would wreck the payload estimate."""
 
 
-
 class InputStamps(NamedTuple):
     """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet).
 
@@ -97,8 +96,9 @@ class MonitorInputs:
         self._clock = -math.inf  # newest stamp of an accepted input [s]
         self._fault: tuple[float, str] | None = None
         self.lag = 0.0
-        """How long after its stamp the latest accepted joint state arrived [s] (0 when the
-        caller gave no arrival time): how far the caller runs behind its inputs."""
+        """How long after its stamp the latest accepted joint state arrived, or how long it
+        was queued, whichever is more [s] (0 when the caller said neither): how far the
+        caller runs behind its inputs."""
         self._next_cycle = -math.inf
 
     @property
@@ -156,10 +156,14 @@ class MonitorInputs:
         velocity: Sequence[float],
         effort: Sequence[float] = (),
         received: float | None = None,
+        queued: float = 0.0,
     ) -> None:
         """Take a joint state (boom and stick among ``names``; rad, rad/s, N·m).
 
-        ``received`` is the caller's clock at its arrival [s], if it has one.
+        ``received`` is the caller's clock at its arrival [s], if it has one; ``queued`` how
+        long it waited in the caller's queue before this call [s] (its own measure, e.g. the
+        wall clock: a caller on a simulated clock that falls behind sees that clock fall
+        behind with it). The larger of ``received - stamp`` and ``queued`` is :attr:`lag`.
 
         Raises:
             StateError: a joint is missing or named twice, values are non-finite or impossible
@@ -220,7 +224,7 @@ class MonitorInputs:
         if self.joint is None:
             self._first_joint = stamp
         self.joint = (stamp, q, qd, eff)
-        self.lag = received - stamp if received is not None else 0.0
+        self.lag = max(received - stamp if received is not None else 0.0, queued)
         self._clock = max(self._clock, stamp)
         if eff is not None:
             self._efforts.append(self.joint)  # type: ignore[arg-type]
@@ -247,8 +251,11 @@ class MonitorInputs:
         if self.pitch is not None and stamp < self.pitch[0]:
             self._reject(received, "base pitch stamp", f"not before {self.pitch[0]:.6f} s",
                          stamp)  # fmt: skip
-        if self.pitch is not None and stamp == self.pitch[0] and self.pitch[1:] != (pitch,
-                                                                                  pitch_rate):
+        if (
+            self.pitch is not None
+            and stamp == self.pitch[0]
+            and self.pitch[1:] != (pitch, pitch_rate)
+        ):
             # one sensor gives one value per instant: two values mean two sources mixed
             self._reject(received, "base pitch", f"one value at {stamp:.6f} s (two sources on "
                          f"one topic?) like the previous {self.pitch[1:]}",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from tipover_core.alerts import AlertLevel
@@ -54,7 +54,7 @@ class CyclePlan:
     margins: Margins | None = None
     edge_forces: tuple[float, float] = (math.nan, math.nan)
     edge_lift: tuple[float, float] = (math.nan, math.nan)
-    health: EstimatorHealth = EstimatorHealth()
+    health: EstimatorHealth = field(default_factory=EstimatorHealth)
 
 
 @dataclass(frozen=True)

@@ -15,17 +15,28 @@ monitor's arrival clock: an input stamped far ahead of it is rejected. It publis
 subscribers (default 0: at once; see :mod:`tipover_ros.subscriber_gate`), so that a recorder
 holds its answers from the first.
 
+Two publishers on ``/joint_states`` or the pitch topic (two machines mixed on one topic) are
+a rejected input each cycle: STALE naming the topic and the count. (rclpy Jazzy's message info
+carries no publisher GID, so the count is taken from the graph, each timer cycle.) The node
+measures how long each joint state waited in its queue (the message info's reception time
+against the wall clock) and hands it to the loop: beyond ``stale_s`` the loop reports STALE.
+Estimator resets and grid points that passed without a cycle are logged once each and put on
+``/diagnostics`` (keys ``estimator_resets``, ``estimator_last_reset``, ``cycles_skipped``,
+``input_lag_s``). ``TIPOVER_TEST_CYCLE_SLEEP_S`` (environment, tests only) sleeps that long
+in every joint-state callback, to make the node fall behind on purpose.
+
 Parameters: ``tipover_core.monitor_params`` (table: ``docs/parameters.md``).
 Run: ``python -m tipover_predictor.predictor_node --ros-args -p horizon_s:=3.0``.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -69,6 +80,9 @@ class PredictorNode(Node):
         self._gate_timer = self.create_timer(0.02, self._open_inputs, clock=steady)
         self._open_inputs()
         self._last: MonitorOutput | None = None
+        self._logged = (0, 0)  # estimator resets and skipped cycles already logged
+        self._input_topics = (("/joint_states", "joint_state"), (self._pitch_topic, "pitch"))
+        self._test_sleep = float(os.environ.get("TIPOVER_TEST_CYCLE_SLEEP_S", "0"))
         self.create_timer(1.0 / monitor.config.rate, self._on_cycle)
         self.create_timer(1.0, self._on_diagnostics)
 
@@ -85,9 +99,14 @@ class PredictorNode(Node):
         now = self._now()
         return now if now > 0.0 else None
 
-    def _on_joint_state(self, msg: JointState) -> None:
+    def _on_joint_state(self, msg: JointState, info: dict | None = None) -> None:
+        # wall time it sat in the queue (the rmw stamps reception on the system clock)
+        queued = 0.0 if info is None else (time.time_ns() - info["received_timestamp"]) * 1e-9
+        if self._test_sleep > 0.0:
+            time.sleep(self._test_sleep)
         fields = convert.joint_state_fields(msg)
-        self._publish(self.loop.on_joint_state(*fields, received=self._received()))
+        cycles = self.loop.on_joint_state(*fields, received=self._received(), queued=queued)
+        self._publish(cycles)
 
     def _on_pitch(self, msg: Any) -> None:
         received = self._received()
@@ -106,7 +125,9 @@ class PredictorNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        self.create_subscription(JointState, "/joint_states", self._on_joint_state, qos.STATE)
+        self.create_subscription(JointState, "/joint_states",
+                                 lambda msg, info: self._on_joint_state(msg, info),
+                                 qos.STATE)  # fmt: skip
         self.create_subscription(self._pitch_type, self._pitch_topic, self._on_pitch, qos.STATE)
         subscribe_valves(self, ValveCommand, self._on_valve)
 
@@ -127,7 +148,16 @@ class PredictorNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_cycle(self) -> None:
-        """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
+        """Timer: STALE while no (valid) joint state comes, or the clock went back.
+
+        Also a rejected input for each input topic with more than one publisher.
+        """
+        if self._gate_timer is None:  # subscribed: a second publisher would be mixed in
+            for topic, source in self._input_topics:
+                n = self.count_publishers(topic)
+                if n > 1:
+                    err = StateError(f"{topic} publishers", "1 (two sources mixed?)", n)
+                    self.loop.reject(source, err, self._received())
         self._publish(self.loop.on_clock(self._now()))
 
     def _publish(self, cycles: list[Cycle]) -> None:
@@ -136,12 +166,28 @@ class PredictorNode(Node):
             if c.alert:
                 self._pub_alert.publish(messages.tipover_alert(c.out, c.time))
             self._last = c.out
+        if cycles:
+            self._log_health(cycles[-1].out)
+
+    def _log_health(self, out: MonitorOutput) -> None:
+        """Log each estimator reset once, and the cycles skipped since the last log line."""
+        resets, skipped = out.health.resets, self.loop.skipped
+        if resets > self._logged[0]:
+            self.get_logger().warning(f"{out.health.last} (resets so far: {resets})")
+        if skipped > self._logged[1]:
+            self.get_logger().warning(f"{skipped - self._logged[1]} cycles unanswered: the node "
+                                      f"fell behind its inputs (so far {skipped})")  # fmt: skip
+        self._logged = (resets, skipped)
 
     def _on_diagnostics(self) -> None:
         if self._last is not None:
-            self._pub_diag.publish(
-                messages.diagnostics(self._last, self._now(), self.get_name(), "log_loader")
-            )
+            diag = messages.diagnostics(self._last, self._now(), self.get_name(), "log_loader")
+            health = {"estimator_resets": str(self._last.health.resets),
+                      "estimator_last_reset": self._last.health.last,
+                      "cycles_skipped": str(self.loop.skipped),
+                      "input_lag_s": f"{self.monitor.inputs.lag:.6g}"}  # fmt: skip
+            diag.status[0].values += [KeyValue(key=k, value=v) for k, v in health.items()]
+            self._pub_diag.publish(diag)
 
 
 def main(args: list[str] | None = None) -> int:
