@@ -184,6 +184,8 @@ class PredictorLoop:
         That is when an input was rejected since the last cycle, the joint states stopped
         ``stale_s`` before it, or it is that far behind them (it went back).
         """
+        if not math.isfinite(now):  # no clock yet (no input accepted)
+            return False
         stopped = abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale
         return self._unanswered or stopped
 

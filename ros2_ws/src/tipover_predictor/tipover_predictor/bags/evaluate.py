@@ -377,7 +377,7 @@ class OfflinePredictor:
         self._joint_refused = False
         done = self.loop.on_joint_state(*fields, tag=log_ns)
         if self._joint_refused:  # the node's timer keeps ticking meanwhile
-            done = self.loop.on_input_clock(log_ns)
+            done += self.loop.on_input_clock(log_ns)
         return self._cycles(done)
 
     def _before_cycle(self, stamp: float, log_ns: int) -> None:
