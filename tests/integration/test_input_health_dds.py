@@ -40,13 +40,13 @@ def test_two_simulators_on_one_domain_give_stale_naming_the_topic_never_ok(launc
     launch.start("predictor", "tipover_predictor.predictor_node")
 
     def named() -> bool:
-        return any("/joint_states publishers" in _status(d)["message"] for _, d in diags)
+        return any("publishers on /joint_states" in _status(d)["message"] for _, d in diags)
 
     assert probe.spin_until(named, READY_TIMEOUT_S), launch.logs()
     probe.spin_for(3.0)  # a few more seconds of both machines
     (msg,) = {_status(d)["message"] for _, d in diags[-1:]}
     print(f"\n{len(margins)} margins, last diagnostics: {msg}")
-    assert "got 2" in msg
+    assert "2 publishers on /joint_states" in msg
     assert margins and all(m.level == AlertLevel.STALE for _, m in margins)
 
 

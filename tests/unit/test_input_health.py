@@ -194,6 +194,18 @@ def test_two_pitch_values_at_one_stamp_are_two_sources(model):
     assert "two sources" in str(seen[0])
 
 
+def test_two_publishers_on_an_input_topic_give_stale_naming_it(model):
+    """The node's publisher count: more than one is STALE, at the next tick, until it is one."""
+    loop = PredictorLoop(Monitor(model), alert_heartbeat=1.0)
+    _steady(loop, model, 0.5)
+    loop.on_publishers("/joint_states", 2)
+    (c,) = loop.on_clock(0.505)
+    assert c.out.level == AlertLevel.STALE
+    assert c.out.reason.startswith("two sources mixed: 2 publishers on /joint_states")
+    loop.on_publishers("/joint_states", 1)
+    assert loop.on_clock(0.51) == []
+
+
 # ------------------------------------------------------------------ item 11: falling behind
 def test_a_loop_fed_late_reports_stale_with_the_lag(model):
     """Joint states arriving more than stale_s after their stamps: STALE, the lag named."""

@@ -14,7 +14,8 @@ cycles from the same messages:
 - a clock (the node's timer, :meth:`PredictorLoop.on_clock`; offline, the monitor's own clock
   after each input, :meth:`PredictorLoop.on_input_clock`) runs a STALE cycle while the joint
   states have stopped for ``stale_s``, while the clock is more than that behind them, or when
-  an input was rejected since the last cycle;
+  an input was rejected since the last cycle, or while an input topic has more than one
+  publisher (:meth:`PredictorLoop.on_publishers`: two machines mixed on one topic);
 - every cycle gives a margin; an alert goes with it when its level changed or
   ``alert_heartbeat_s`` passed since the last alert (times: the cycles' own).
 
@@ -102,7 +103,7 @@ class PredictorLoop:
         self._period = 1.0 / monitor.config.rate
         self._next_tick = -math.inf  # the monitor's clock at which on_input_clock may tick [s]
         self._last_alert = -math.inf  # time of the last alert [s]
-        self._last_cycle = -math.inf  # time of the last cycle [s]
+        self._last_grid = -math.inf  # index of the grid point of the last cycle
         self._unanswered = False  # an input was rejected since the last cycle
         self.skipped = 0
         """Points of the ``1/rate_hz`` grid that passed without a cycle (see the module)."""
@@ -171,6 +172,10 @@ class PredictorLoop:
             return False
         return True
 
+    def on_publishers(self, topic: str, count: int) -> None:
+        """How many publishers the caller sees on input ``topic`` (more than one: STALE)."""
+        self.monitor.inputs.publishers[topic] = count
+
     def reject(self, source: str, err: StateError, received: float | None = None) -> None:
         """An input that failed before it got here (its message's conversion): STALE for it."""
         self.monitor.reject_input(err, received)
@@ -187,7 +192,7 @@ class PredictorLoop:
         if not math.isfinite(now):  # no clock yet (no input accepted)
             return False
         stopped = abs(now - self.monitor.last_joint_stamp) > self.monitor.config.stale
-        return self._unanswered or stopped
+        return self._unanswered or stopped or self.monitor.inputs.mixed() != ""
 
     def on_clock(self, now: float, tag: Any = None) -> list[Cycle]:
         """A timer's tick at ``now`` [s] (the node's, every ``1/rate_hz``): STALE if due."""
@@ -207,9 +212,10 @@ class PredictorLoop:
 
     # ------------------------------------------------------------------ cycles
     def _cycle(self, now: float, tag: Any) -> list[Cycle]:
-        if math.isfinite(self._last_cycle):
-            self.skipped += max(0, math.floor((now - self._last_cycle) / self._period + 1e-6) - 1)
-        self._last_cycle = max(self._last_cycle, now)
+        k = math.floor(now / self._period + 1e-6)  # the grid point this cycle answers
+        if math.isfinite(self._last_grid):
+            self.skipped += max(0, k - self._last_grid - 1)
+        self._last_grid = max(self._last_grid, k)
         self._unanswered = False
         self._pending.append((tag, now, self.monitor.plan(now)))
         if len(self._pending) < self._batch:

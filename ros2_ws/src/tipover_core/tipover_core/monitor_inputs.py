@@ -95,6 +95,8 @@ class MonitorInputs:
         self._first_joint = -math.inf
         self._clock = -math.inf  # newest stamp of an accepted input [s]
         self._fault: tuple[float, str] | None = None
+        self.publishers: dict[str, int] = {}
+        """Publishers the caller counts on each input topic (more than one: STALE)."""
         self.lag = 0.0
         """How long after its stamp the latest accepted joint state arrived, or how long it
         was queued, whichever is more [s] (0 when the caller said neither): how far the
@@ -311,7 +313,8 @@ class MonitorInputs:
     def stale_reason(self, now: float) -> str:
         """Why a cycle at ``now`` [s] reports STALE ('' when it need not).
 
-        No joint state or pitch yet, a rejected input within ``stale_s``, inputs older than
+        No joint state or pitch yet, an input topic with more than one publisher, a rejected
+        input within ``stale_s``, inputs older than
         ``stale_s`` (or the clock that far behind the joint states), or the latest joint
         state arrived more than ``stale_s`` after its stamp (the caller falls behind: its
         answers would come too late to act on).
@@ -321,6 +324,9 @@ class MonitorInputs:
             return "no joint state received yet"
         if self.pitch is None:
             return "no base pitch received yet"
+        mixed = self.mixed()
+        if mixed:
+            return mixed
         if self._fault is not None and now - self._fault[0] <= c.stale:
             return f"bad input: {self._fault[1]}"
         age = now - self.joint[0]
@@ -335,6 +341,11 @@ class MonitorInputs:
         if age > c.stale:
             return f"base pitch is {age:.3f} s old (limit {c.stale:.3f} s)"
         return ""
+
+    def mixed(self) -> str:
+        """Why the inputs may come from two sources ('' if no topic has two publishers)."""
+        many = [f"{n} publishers on {t}" for t, n in self.publishers.items() if n > 1]
+        return f"two sources mixed: {', '.join(many)}" if many else ""
 
     def take_efforts(self) -> Iterator[tuple[float, np.ndarray, np.ndarray, tuple[float, float]]]:
         """The joint states with efforts since the last call, oldest first (then forgotten)."""

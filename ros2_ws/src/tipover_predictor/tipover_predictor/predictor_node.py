@@ -15,9 +15,10 @@ monitor's arrival clock: an input stamped far ahead of it is rejected. It publis
 subscribers (default 0: at once; see :mod:`tipover_ros.subscriber_gate`), so that a recorder
 holds its answers from the first.
 
-Two publishers on ``/joint_states`` or the pitch topic (two machines mixed on one topic) are
-a rejected input each cycle: STALE naming the topic and the count. (rclpy Jazzy's message info
-carries no publisher GID, so the count is taken from the graph, each timer cycle.) The node
+The publishers on ``/joint_states`` and the pitch topic are counted each timer cycle and handed
+to the loop: more than one (two machines mixed on one topic) is STALE naming the topic and the
+count. (rclpy Jazzy's message info carries no publisher GID, so the count comes from the
+graph.) The node
 measures how long each joint state waited in its queue (the message info's reception time
 against the wall clock) and hands it to the loop: beyond ``stale_s`` the loop reports STALE.
 Estimator resets and grid points that passed without a cycle are logged once each and put on
@@ -31,6 +32,7 @@ Run: ``python -m tipover_predictor.predictor_node --ros-args -p horizon_s:=3.0``
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -52,6 +54,9 @@ from tipover_predictor.pitch_sources import PITCH_SOURCES
 from tipover_ros import convert, qos
 from tipover_ros.node_support import run_node, subscribe_valves
 from tipover_ros.subscriber_gate import SubscriberGate
+
+SKIP_LOG_S = 5.0
+"""Shortest wall time between two log lines about skipped cycles [s]."""
 
 
 class PredictorNode(Node):
@@ -81,7 +86,8 @@ class PredictorNode(Node):
         self._open_inputs()
         self._last: MonitorOutput | None = None
         self._logged = (0, 0)  # estimator resets and skipped cycles already logged
-        self._input_topics = (("/joint_states", "joint_state"), (self._pitch_topic, "pitch"))
+        self._input_topics = ("/joint_states", self._pitch_topic)
+        self._skip_log = -math.inf  # monotonic time of the last skipped-cycles line [s]
         self._test_sleep = float(os.environ.get("TIPOVER_TEST_CYCLE_SLEEP_S", "0"))
         self.create_timer(1.0 / monitor.config.rate, self._on_cycle)
         self.create_timer(1.0, self._on_diagnostics)
@@ -153,11 +159,8 @@ class PredictorNode(Node):
         Also a rejected input for each input topic with more than one publisher.
         """
         if self._gate_timer is None:  # subscribed: a second publisher would be mixed in
-            for topic, source in self._input_topics:
-                n = self.count_publishers(topic)
-                if n > 1:
-                    err = StateError(f"{topic} publishers", "1 (two sources mixed?)", n)
-                    self.loop.reject(source, err, self._received())
+            for topic in self._input_topics:
+                self.loop.on_publishers(topic, self.count_publishers(topic))
         self._publish(self.loop.on_clock(self._now()))
 
     def _publish(self, cycles: list[Cycle]) -> None:
@@ -174,10 +177,13 @@ class PredictorNode(Node):
         resets, skipped = out.health.resets, self.loop.skipped
         if resets > self._logged[0]:
             self.get_logger().warning(f"{out.health.last} (resets so far: {resets})")
-        if skipped > self._logged[1]:
+        if skipped > self._logged[1] and time.monotonic() - self._skip_log >= SKIP_LOG_S:
+            # one line per SKIP_LOG_S at most: a node behind its inputs must not log more
             self.get_logger().warning(f"{skipped - self._logged[1]} cycles unanswered: the node "
                                       f"fell behind its inputs (so far {skipped})")  # fmt: skip
-        self._logged = (resets, skipped)
+            self._skip_log = time.monotonic()
+            self._logged = (resets, skipped)
+        self._logged = (resets, self._logged[1])
 
     def _on_diagnostics(self) -> None:
         if self._last is not None:
