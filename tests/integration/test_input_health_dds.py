@@ -12,7 +12,7 @@ from tipover_core.alerts import AlertLevel
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-READY_TIMEOUT_S = 90.0  # the predictor's first output (includes numba compilation when cold)
+READY_TIMEOUT_S = 180.0  # first output: three processes compile the kernels at once when cold
 
 
 def _status(diag) -> dict[str, str]:
@@ -51,23 +51,31 @@ def test_two_simulators_on_one_domain_give_stale_naming_the_topic_never_ok(launc
 
 
 def test_a_predictor_slowed_in_its_callbacks_says_stale_and_counts_skipped_cycles(launch, probe):
-    """Issue #17 item 11: a test hook sleeps 50 ms per joint state (they come at 100 Hz).
+    """Issue #17 item 11: a test hook sleeps 250 ms per joint state (they come at 100 Hz).
 
-    The node then runs behind its inputs (queue full, joint states dropped): STALE with the
-    reason, the skipped cycles counted on /diagnostics and logged.
+    The node then runs behind its inputs: its queue (depth 10, 0.1 s of joint states) stays
+    full and drops the rest, so the cycles it answers are 0.1 s + 0.25 s late, beyond
+    ``stale_s``: STALE with the reason (the lag, or the last joint state's age at the timer's
+cycles), the skipped cycles counted on /diagnostics and logged.
+    (A sleep under ``stale_s`` - 0.1 s gives skipped cycles only: the answers it gives are
+    fresh enough.)
     """
     margins, diags = _record(probe)
     launch.start("simulator", "tipover_sim.simulator_node", scenario="pick_and_place")
-    launch.env["TIPOVER_TEST_CYCLE_SLEEP_S"] = "0.05"
+    launch.env["TIPOVER_TEST_CYCLE_SLEEP_S"] = "0.25"
     launch.start("predictor", "tipover_predictor.predictor_node")
 
     def behind() -> bool:
         return any(
-            "runs behind" in s["message"] and int(s["cycles_skipped"]) > 0
+            # joint-state cycles say it runs behind; the timer's, that the last is too old
+            s["message"].startswith("STALE: ")
+            and ("runs behind" in s["message"] or "joint state is" in s["message"])
+            and int(s["cycles_skipped"]) > 0
             for s in (_status(d) for _, d in diags)
         )
 
-    assert probe.spin_until(behind, READY_TIMEOUT_S), launch.logs()
+    seen = lambda: {_status(d)["message"][:90] for _, d in diags}  # noqa: E731
+    assert probe.spin_until(behind, READY_TIMEOUT_S), f"{seen()}\n{launch.logs()[-1500:]}"
     last = _status(diags[-1][1])
     print(f"\nslowed predictor: {last['message']}; cycles_skipped {last['cycles_skipped']}, "
           f"input_lag_s {last['input_lag_s']}")  # fmt: skip
