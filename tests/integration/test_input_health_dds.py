@@ -56,7 +56,7 @@ def test_a_predictor_slowed_in_its_callbacks_says_stale_and_counts_skipped_cycle
     The node then runs behind its inputs: its queue (depth 10, 0.1 s of joint states) stays
     full and drops the rest, so the cycles it answers are 0.1 s + 0.25 s late, beyond
     ``stale_s``: STALE with the reason (the lag, or the last joint state's age at the timer's
-cycles), the skipped cycles counted on /diagnostics and logged.
+    cycles), the skipped cycles counted on /diagnostics and logged.
     (A sleep under ``stale_s`` - 0.1 s gives skipped cycles only: the answers it gives are
     fresh enough.)
     """
