@@ -23,8 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from tipover_core.errors import StateError
-from tipover_core.hydraulics import stroke_limits
-from tipover_core.model import LogLoaderModel
+from tipover_core.input_limits import STROKE_SLACK
 from tipover_core.monitor_config import MonitorConfig
 from tipover_core.predict import spool_from_velocity
 
@@ -46,10 +45,6 @@ RATE_LIMIT = 2.0 * math.pi
 any scenario reaches (the stick 1.9 rad/s, a falling base 0.95 rad/s). Beyond it a sample is
 a sensor fault, and one such sample would wreck the payload estimate."""
 
-STROKE_SLACK = 0.05
-"""A joint angle that puts its piston this far [m] beyond an end stop is impossible: the
-cushion gives 0.6 mm under the cylinder's stall force."""
-
 
 class InputStamps(NamedTuple):
     """Newest stamps [s] of the inputs a monitor had received (``-inf``: none yet).
@@ -64,29 +59,25 @@ class InputStamps(NamedTuple):
     first_joint: float = -math.inf
 
 
-def joint_limits(model: LogLoaderModel) -> tuple[tuple[float, float], ...]:
-    """Possible angles [rad] of the boom and stick: their pistons within ``STROKE_SLACK``."""
-    return tuple(
-        stroke_limits(model.hp, j, c.joint_range, STROKE_SLACK)
-        for j, c in enumerate((model.hydraulics.boom, model.hydraulics.stick))
-    )
-
-
 class MonitorInputs:
     """The inputs one monitor accepted since it (re)started.
 
     Args:
         config: the monitor's settings (joint names, ``stale_s``, ``deadman_s``, ``rate_hz``).
-        limits: possible boom and stick angles [rad] (:func:`joint_limits`).
+        limits: possible boom and stick angles [rad]
+            (:func:`~tipover_core.input_limits.joint_limits`).
+        efforts: largest possible boom and stick efforts [N·m]
+            (:func:`~tipover_core.input_limits.effort_limits`).
         full_speed: the joint speeds [rad/s] at full spool opening, to infer the spools from
             when no valve command came.
     """
 
     def __init__(self, config: MonitorConfig, limits: tuple[tuple[float, float], ...],
-                 full_speed: np.ndarray) -> None:  # fmt: skip
+                 efforts: tuple[float, float], full_speed: np.ndarray) -> None:  # fmt: skip
         """No input yet; see the class docstring for the arguments."""
         self.config = config
         self._joint_limits = limits
+        self._effort_limits = efforts
         self._full_speed = full_speed
         self.joint: tuple[float, np.ndarray, np.ndarray, tuple[float, float] | None] | None = None
         """The latest joint state: stamp [s], q4 q5 [rad], their rates [rad/s], efforts [N·m]."""
@@ -104,6 +95,12 @@ class MonitorInputs:
         self._first_joint = -math.inf
         self._clock = -math.inf  # newest stamp of an accepted input [s]
         self._fault: tuple[float, str] | None = None
+        self.publishers: dict[str, int] = {}
+        """Publishers the caller counts on each input topic (more than one: STALE)."""
+        self.lag = 0.0
+        """How long after its stamp the latest accepted joint state arrived, or how long it
+        was queued, whichever is more [s] (0 when the caller said neither): how far the
+        caller runs behind its inputs."""
         self._next_cycle = -math.inf
 
     @property
@@ -161,14 +158,19 @@ class MonitorInputs:
         velocity: Sequence[float],
         effort: Sequence[float] = (),
         received: float | None = None,
+        queued: float = 0.0,
     ) -> None:
         """Take a joint state (boom and stick among ``names``; rad, rad/s, N·m).
 
-        ``received`` is the caller's clock at its arrival [s], if it has one.
+        ``received`` is the caller's clock at its arrival [s], if it has one; ``queued`` how
+        long it waited in the caller's queue before this call [s] (its own measure, e.g. the
+        wall clock: a caller on a simulated clock that falls behind sees that clock fall
+        behind with it). The larger of ``received - stamp`` and ``queued`` is :attr:`lag`.
 
         Raises:
             StateError: a joint is missing or named twice, values are non-finite or impossible
-                (a piston beyond its end stop, a rate beyond ``RATE_LIMIT``), arrays are
+                (a piston beyond its end stop, a rate beyond ``RATE_LIMIT``, an effort beyond
+                what the machine can produce: :mod:`tipover_core.input_limits`), arrays are
                 inconsistent, the stamp is not later than the previous one or far ahead of
                 the clock. The monitor then reports STALE with that reason until valid input
                 returns. (A stamp ``CLOCK_RESTART`` before the previous one is the monitor's
@@ -201,6 +203,13 @@ class MonitorInputs:
                          (q.tolist(), qd.tolist()))  # fmt: skip
         if eff is not None and not all(math.isfinite(e) for e in eff):
             self._reject(received, "joint state", "finite efforts", eff)
+        if eff is not None:
+            for name, e, limit in zip(self.config.joint_names, eff, self._effort_limits,
+                                      strict=True):  # fmt: skip
+                if abs(e) > limit:
+                    self._reject(received, f"joint {name!r} effort",
+                                 f"within ±{limit:.4g} N·m (what its reliefs and linkage "
+                                 "can produce)", e)  # fmt: skip
         for j, name in enumerate(self.config.joint_names):
             lo, hi = self._joint_limits[j]
             if not lo <= q[j] <= hi:
@@ -217,6 +226,7 @@ class MonitorInputs:
         if self.joint is None:
             self._first_joint = stamp
         self.joint = (stamp, q, qd, eff)
+        self.lag = max(received - stamp if received is not None else 0.0, queued)
         self._clock = max(self._clock, stamp)
         if eff is not None:
             self._efforts.append(self.joint)  # type: ignore[arg-type]
@@ -226,8 +236,9 @@ class MonitorInputs:
         """Take the base pitch q3 [rad, nose up] and its rate [rad/s] (``received``: see above).
 
         Raises:
-            StateError: non-finite, beyond ±90° or ``RATE_LIMIT``, out of order, or stamped far
-                ahead of the clock.
+            StateError: non-finite, beyond ±90° or ``RATE_LIMIT``, out of order, a second value
+                at the previous stamp (two sources on one topic), or stamped far ahead of the
+                clock.
         """
         if math.isfinite(stamp):
             self._newest[0] = max(self._newest[0], stamp)
@@ -242,6 +253,15 @@ class MonitorInputs:
         if self.pitch is not None and stamp < self.pitch[0]:
             self._reject(received, "base pitch stamp", f"not before {self.pitch[0]:.6f} s",
                          stamp)  # fmt: skip
+        if (
+            self.pitch is not None
+            and stamp == self.pitch[0]
+            and self.pitch[1:] != (pitch, pitch_rate)
+        ):
+            # one sensor gives one value per instant: two values mean two sources mixed
+            self._reject(received, "base pitch", f"one value at {stamp:.6f} s (two sources on "
+                         f"one topic?) like the previous {self.pitch[1:]}",
+                         (pitch, pitch_rate))  # fmt: skip
         self.pitch = (stamp, pitch, pitch_rate)
         self._pitch_history.append(self.pitch)
         self._clock = max(self._clock, stamp)
@@ -293,14 +313,20 @@ class MonitorInputs:
     def stale_reason(self, now: float) -> str:
         """Why a cycle at ``now`` [s] reports STALE ('' when it need not).
 
-        No joint state or pitch yet, a rejected input within ``stale_s``, or inputs older
-        than ``stale_s`` (or the clock that far behind the joint states).
+        No joint state or pitch yet, an input topic with more than one publisher, a rejected
+        input within ``stale_s``, inputs older than
+        ``stale_s`` (or the clock that far behind the joint states), or the latest joint
+        state arrived more than ``stale_s`` after its stamp (the caller falls behind: its
+        answers would come too late to act on).
         """
         c = self.config
         if self.joint is None:
             return "no joint state received yet"
         if self.pitch is None:
             return "no base pitch received yet"
+        mixed = self.mixed()
+        if mixed:
+            return mixed
         if self._fault is not None and now - self._fault[0] <= c.stale:
             return f"bad input: {self._fault[1]}"
         age = now - self.joint[0]
@@ -308,10 +334,18 @@ class MonitorInputs:
             return f"joint state is {age:.3f} s old (limit {c.stale:.3f} s)"
         if age < -c.stale:
             return f"the clock is {-age:.3f} s behind the last joint state"
+        if self.lag > c.stale:
+            return (f"the predictor runs behind: the joint state arrived {self.lag:.3f} s "
+                    f"after its stamp (limit {c.stale:.3f} s)")  # fmt: skip
         age = now - self.pitch[0]
         if age > c.stale:
             return f"base pitch is {age:.3f} s old (limit {c.stale:.3f} s)"
         return ""
+
+    def mixed(self) -> str:
+        """Why the inputs may come from two sources ('' if no topic has two publishers)."""
+        many = [f"{n} publishers on {t}" for t, n in self.publishers.items() if n > 1]
+        return f"two sources mixed: {', '.join(many)}" if many else ""
 
     def take_efforts(self) -> Iterator[tuple[float, np.ndarray, np.ndarray, tuple[float, float]]]:
         """The joint states with efforts since the last call, oldest first (then forgotten)."""
