@@ -4,7 +4,9 @@
 #      browser tests: tests/integration/test_view.py) (apt, only if missing);
 #   2. .venv with the pinned wheels of requirements.txt / requirements-lock.txt, then the
 #      CMake path fix for the ROS wheels (scripts/fix_cmake_paths.py);
-#   3. a colcon build of ros2_ws into ros2_ws/{build,install,log}.
+#   3. the tf2_msgs shim (ros2_ws/shims/tf2_msgs, TFMessage only) into ros2_ws/shims/install,
+#      only when no tf2_msgs is importable (a full ROS install keeps its own);
+#   4. a colcon build of ros2_ws into ros2_ws/{build,install,log}.
 # Each step is skipped when a stamp file says its inputs are unchanged, so a re-run is a
 # fast no-op. Afterwards `source scripts/env.sh` gives the environment to run things in.
 # Environment: TIPOVER_PYTHON picks the interpreter (default: python3.11, else python3).
@@ -15,6 +17,8 @@ VENV="$ROOT/.venv"
 WS="$ROOT/ros2_ws"
 VENV_STAMP="$VENV/.tipover-setup-stamp"
 BUILD_STAMP="$WS/install/.tipover-setup-stamp"
+SHIMS="$WS/shims"
+SHIMS_STAMP="$SHIMS/install/.tipover-setup-stamp"
 
 log() { printf 'setup: %s\n' "$*" >&2; }
 die() { log "error: $*"; exit 1; }
@@ -110,6 +114,38 @@ setup_venv() {
     echo "$key" >"$VENV_STAMP"
 }
 
+# The interface the state publisher's /tf and /tf_static need; the PyPI wheels lack it.
+# Its own colcon workspace (ros2_ws/shims, which COLCON_IGNORE hides from the main build), so
+# that a full ROS install's tf2_msgs is used instead and the main build never sees two.
+build_shims() {
+    local key
+    # importable from anywhere but this shim (e.g. a sourced /opt/ros/jazzy): use that one
+    if "$VENV/bin/python" -c 'import os, sys, tf2_msgs.msg
+sys.exit(os.path.realpath(tf2_msgs.__file__).startswith(os.path.realpath(sys.argv[1])))' \
+        "$SHIMS/install" 2>/dev/null; then
+        log "tf2_msgs is installed: not building the shim"
+        rm -rf "$SHIMS/build" "$SHIMS/install" "$SHIMS/log"
+        return
+    fi
+    key="$( (venv_key; echo "$ROOT"; cd "$SHIMS" && find tf2_msgs -type f | LC_ALL=C sort \
+        | xargs sha256sum) | sha256sum | cut -d' ' -f1)"
+    if [[ -f "$SHIMS_STAMP" && "$(cat "$SHIMS_STAMP")" == "$key" ]]; then
+        return
+    fi
+    log "colcon build of the tf2_msgs shim"
+    rm -rf "$SHIMS/build" "$SHIMS/install"
+    (
+        unset COLCON_PREFIX_PATH CMAKE_PREFIX_PATH PYTHONPATH
+        export AMENT_PREFIX_PATH="$VENV"
+        export PATH="$VENV/bin:$PATH" VIRTUAL_ENV="$VENV"
+        cd "$SHIMS"
+        colcon build --base-paths tf2_msgs --build-base build --install-base install \
+            --event-handlers status- --cmake-args -DBUILD_TESTING=OFF \
+            "-DPython3_EXECUTABLE=$VENV/bin/python"
+    ) || die "colcon build of the tf2_msgs shim failed (logs in $SHIMS/log/latest_build)"
+    echo "$key" >"$SHIMS_STAMP"
+}
+
 # The build stamp holds three hashes: the environment (venv inputs and the checkout's path,
 # which CMake caches), the set of source file names, and the source contents.
 build_workspace() {
@@ -158,6 +194,7 @@ main() {
         [[ -z "$missing" ]] || die "still missing after apt-get: $missing"
     fi
     setup_venv "$python"
+    build_shims
     build_workspace
 }
 
