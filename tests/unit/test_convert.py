@@ -93,7 +93,7 @@ def test_imu_at_rest_reads_gravity_up_and_the_pitch(cv, at_rest, model):
     msg = cv.imu(at_rest, 1.0, g)
     q3 = at_rest.q[2]
     acc = msg.linear_acceleration
-    assert msg.header.frame_id == "base_link"
+    assert msg.header.frame_id == "imu_link"  # fixed on base_link, same axes
     # Specific force at rest: +g along world up, seen from a base pitched by q3 (nose up).
     assert acc.z == pytest.approx(g * math.cos(q3), abs=1e-3)
     assert acc.x == pytest.approx(g * math.sin(q3), abs=1e-3)
@@ -132,6 +132,7 @@ def test_pitch_from_an_imu_rolled_and_yawed(cv, roll, yaw):
     h = [0.5 * a for a in (roll, pitch, yaw)]
     cr, sr, cp, sp, cy, sy = (f(a) for a in h for f in (math.cos, math.sin))
     msg = Imu()
+    msg.header.frame_id = "imu_link"
     o = msg.orientation
     o.x = sr * cp * cy - cr * sp * sy
     o.y = cr * sp * cy + sr * cp * sy
@@ -155,6 +156,7 @@ def test_an_imu_without_a_usable_orientation_is_rejected(cv, quaternion, covaria
     from tipover_core.errors import StateError
 
     msg = Imu()
+    msg.header.frame_id = "imu_link"
     o = msg.orientation
     o.x, o.y, o.z, o.w = quaternion
     msg.orientation_covariance[0] = covariance0
@@ -163,6 +165,35 @@ def test_an_imu_without_a_usable_orientation_is_rejected(cv, quaternion, covaria
     o.x, o.y, o.z, o.w = (0.0, 0.1 / math.sqrt(1.01), 0.0, 1.0 / math.sqrt(1.01))
     msg.orientation_covariance[0] = 0.0
     assert cv.pitch_from_imu(msg)[1] == pytest.approx(-2.0 * math.atan(0.1))
+
+
+def test_the_simulated_imu_is_stamped_imu_link(cv, model, at_rest):
+    """imu_link, which the URDF puts at the base's mass centre: where the IMU is computed."""
+    from tipover_core import description
+
+    msg = cv.imu(at_rest, 0.0, 9.81)
+    assert msg.header.frame_id == description.IMU_FRAME == "imu_link"
+    imu_joint = next(j for j in description.joints(model) if j.child == "imu_link")
+    assert imu_joint.kind == "fixed" and imu_joint.parent == "base_link"
+
+
+@pytest.mark.parametrize(("frame", "accepted"),
+                         [("imu_link", True), ("base_link", True), ("", False), ("imu", False),
+                          ("odom", False)])  # fmt: skip
+def test_an_imu_in_a_frame_not_fixed_to_the_base_axes_is_rejected(cv, frame, accepted):
+    """imu_link and base_link give the base's pitch; any other frame could be rotated."""
+    from sensor_msgs.msg import Imu
+
+    from tipover_core.errors import StateError
+
+    msg = Imu()
+    msg.header.frame_id = frame
+    msg.orientation.y, msg.orientation.w = math.sin(0.05), math.cos(0.05)
+    if accepted:
+        assert cv.pitch_from_imu(msg)[1] == pytest.approx(-0.1)
+    else:
+        with pytest.raises(StateError, match="IMU frame_id"):
+            cv.pitch_from_imu(msg)
 
 
 def test_base_state_pitch_sign_and_heave_rate(cv, model, moving):

@@ -25,12 +25,19 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
+from tipover_core import description
 from tipover_core.errors import StateError
 from tipover_core.frames import JOINT_NAMES
 from tipover_core.stepper import MachineSnapshot
 
-BASE_FRAME = "base_link"
+BASE_FRAME = description.BASE_FRAME
 """Frame of the base's messages (REP-103)."""
+
+IMU_FRAME = description.IMU_FRAME
+"""Frame of the simulated IMU: fixed on ``base_link`` at the base's mass centre, same axes."""
+
+IMU_FRAMES = (IMU_FRAME, BASE_FRAME)
+"""Frames an IMU message may be stamped in: both are fixed to the base with its axes."""
 
 _NS_PER_S = 1_000_000_000
 
@@ -85,7 +92,10 @@ def joint_state(snap: MachineSnapshot, t: float) -> JointState:
 
 
 def imu(snap: MachineSnapshot, t: float, gravity: float) -> Imu:
-    """What an IMU at the base's mass centre reads, in ``base_link`` (REP-103).
+    """What an IMU at the base's mass centre reads, stamped ``imu_link`` (REP-103 axes).
+
+    ``imu_link`` is the URDF's frame at that point (:mod:`tipover_core.description`): fixed on
+    ``base_link`` without rotation, so every vector below is also in ``base_link``'s axes.
 
     Orientation: pitch ``-q3`` about ``+y`` (roll and yaw 0). Angular velocity: ``y = -q̇3``.
     Linear acceleration: the specific force ``a - g`` of the base mass centre rotated into
@@ -96,7 +106,7 @@ def imu(snap: MachineSnapshot, t: float, gravity: float) -> Imu:
         t: stamp [s].
         gravity: gravitational acceleration [m/s²].
     """
-    msg = Imu(header=header(t, BASE_FRAME))
+    msg = Imu(header=header(t, IMU_FRAME))
     q3 = float(snap.q[2])
     msg.orientation.y = math.sin(-q3 / 2)
     msg.orientation.w = math.cos(-q3 / 2)
@@ -122,10 +132,19 @@ def pitch_from_imu(msg: Imu) -> tuple[float, float, float]:
     The REP-103 pitch is taken from the orientation quaternion (asin of the rotated x axis'
     vertical component), so it is right for any roll and yaw.
 
+    Frame: the message must be stamped in one of :data:`IMU_FRAMES`, ``imu_link`` (where the
+    simulated IMU sits) or ``base_link``. Both are fixed to the base without rotation, so the
+    sensor's pitch and pitch rate are the base's, whatever the lever arm between them. Any
+    other frame is rejected rather than assumed: without a transform lookup the IMU could be
+    mounted rotated on the base, and its reading would then be a wrong pitch, silently.
+
     Raises:
-        StateError: the IMU gives no orientation (``orientation_covariance[0] == -1``,
+        StateError: the message's frame is not one of :data:`IMU_FRAMES`; the IMU gives no
+            orientation (``orientation_covariance[0] == -1``,
             REP-145) or one that is not a unit quaternion (within 1 %).
     """
+    if msg.header.frame_id not in IMU_FRAMES:
+        raise StateError("IMU frame_id", f"one of {list(IMU_FRAMES)}", msg.header.frame_id)
     o = msg.orientation
     if msg.orientation_covariance[0] == -1.0:
         raise StateError("IMU orientation", "one (orientation_covariance[0] is -1: none, REP-145)",
