@@ -1,11 +1,12 @@
-"""The state publisher over DDS: robot_description for a late subscriber, frames of the machine.
+"""The state publisher over DDS: robot_description for a late subscriber, frames, markers.
 
-The PyPI wheels carry no ``tf2_msgs``, so ``/tf`` itself cannot be received here: the frames are
-checked on the transforms the node builds from the simulator's messages as received over DDS.
+``/tf`` and ``/tf_static`` are received as ``tf2_msgs/TFMessage`` (here: the stand-in that
+``scripts/setup.sh`` builds from ``ros2_ws/shims/tf2_msgs``; on a full ROS install, its own).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -114,10 +115,10 @@ def test_frames_put_the_grapple_where_the_model_does(launch, probe):
 
 
 def test_tf_over_dds_puts_the_grapple_where_the_model_does(launch, probe):
-    """/tf and /tf_static themselves, where tf2_msgs is installed (a full ROS install)."""
-    tf2_msgs = pytest.importorskip("tf2_msgs.msg", reason="tf2_msgs is not on PyPI")
+    """/tf and /tf_static themselves, composed from odom down to the grapple and the IMU."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
+    from tf2_msgs import msg as tf2_msgs
 
     from tipover_msgs_sim.msg import BaseState
     from tipover_ros import qos
@@ -145,8 +146,81 @@ def test_tf_over_dds_puts_the_grapple_where_the_model_does(launch, probe):
         q = np.array([0.0, bs.rear_edge_height, -bs.pitch, *js.position])
         pos = np.empty((4, 2))
         body_positions(model.mp, q, 1, pos)
-        grapple = _pose_in_odom(list(msg.transforms) + list(static[0][1].transforms),
-                                description.GRAPPLE_FRAME)[:3, 3]  # fmt: skip
+        stamped = list(msg.transforms) + list(static[0][1].transforms)
+        grapple = _pose_in_odom(stamped, description.GRAPPLE_FRAME)[:3, 3]
         np.testing.assert_allclose(grapple, [pos[3, 0], 0.0, pos[3, 1]], rtol=0, atol=TOL)
+        imu = _pose_in_odom(stamped, description.IMU_FRAME)
+        np.testing.assert_allclose(imu[:3, 3], [pos[0, 0], 0.0, pos[0, 1]], rtol=0, atol=TOL)
+        assert imu[2, 0] == pytest.approx(-math.sin(bs.pitch), abs=TOL)  # the base's axes
         checked += 1
     assert checked >= 10
+
+
+def _margin(stamp, rear: float, front: float, zmp_x: float, peak_pitch: float):
+    from tipover_msgs_sim.msg import StabilityMargin
+
+    return StabilityMargin(
+        header=stamp, moment_margin_rear_fraction=rear, moment_margin_front_fraction=front,
+        zmp_x=zmp_x, branch=StabilityMargin.BRANCH_HOLD, predicted_peak_pitch=peak_pitch,
+        predicted_min_margin=min(rear, front),
+    )  # fmt: skip
+
+
+def test_markers_arrive_in_frames_of_the_urdf_and_take_the_margin_colours(launch, probe):
+    """Margins published here come back as markers in URDF/TF frames, coloured by their margin."""
+    import xml.etree.ElementTree as ET
+
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Header
+    from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    from tipover_msgs_sim.msg import StabilityMargin
+    from tipover_ros import convert, qos
+    from tipover_sim.markers import IDS
+
+    markers = probe.record(MarkerArray, "/tipover/markers", qos.MARGIN)
+    tf = probe.record(TFMessage, "/tf", QoSProfile(depth=100))
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    static = probe.record(TFMessage, "/tf_static", latched)
+    pub = probe.node.create_publisher(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    launch.start("state_publisher", "tipover_sim.state_publisher", scenario=SCENARIO)
+    launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)
+    assert probe.spin_until(lambda: pub.get_subscription_count() > 0 and tf, TIMEOUT_S), (
+        launch.logs())  # fmt: skip
+    t = 0.0
+    sent = []
+
+    def send() -> bool:
+        nonlocal t
+        t += 0.02  # the predictor's 50 Hz in margin stamps
+        msg = _margin(Header(stamp=convert.s_to_stamp(t), frame_id="base_link"),
+                      rear=0.25, front=1.0, zmp_x=2.0, peak_pitch=0.05)  # fmt: skip
+        pub.publish(msg)
+        sent.append(msg)
+        probe.spin_for(0.02)
+        return len(markers) >= 3 and bool(static)
+
+    assert probe.spin_until(send, 30.0), launch.logs()
+    # at most one array per 0.1 s of margin stamps: 10 Hz of the 50 Hz sent
+    stamps = [convert.stamp_to_s(m.markers[0].header.stamp) for _, m in markers]
+    assert all(b - a >= 0.1 - 1e-9 for a, b in itertools.pairwise(stamps))
+    assert len(markers) < len(sent)
+    urdf_links = {link.get("name") for link in ET.fromstring(
+        description.urdf(load_scenario(SCENARIO).model())).iter("link")}  # fmt: skip
+    tf_frames = {f for _, m in tf + static for ts in m.transforms
+                 for f in (ts.header.frame_id, ts.child_frame_id)}  # fmt: skip
+    array = markers[-1][1]
+    by_id = {m.id: m for m in array.markers}
+    assert set(by_id) == set(IDS.values())
+    for m in array.markers:
+        assert m.header.frame_id in urdf_links and m.header.frame_id in tf_frames, m
+        assert m.action == Marker.ADD
+    rear, front = by_id[IDS["rear_edge"]].color, by_id[IDS["front_edge"]].color
+    assert (rear.r, rear.g) == pytest.approx((0.75, 0.25))
+    assert (front.r, front.g) == pytest.approx((0.0, 1.0))
+    assert by_id[IDS["rear_edge"]].pose.position.x < 0 < by_id[IDS["front_edge"]].pose.position.x
+    # the ZMP 2 m forward of the rear edge, which stands near odom's origin at rest
+    assert by_id[IDS["zmp"]].pose.position.x == pytest.approx(2.0, abs=0.05)
+    assert by_id[IDS["ghost"]].color.a < 1.0

@@ -24,9 +24,10 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <!-- /tf and /tf_static of the state publisher; not on PyPI (the node then publishes
-       robot_description alone) -->
+  <!-- /tf and /tf_static of the state publisher; not on PyPI: scripts/setup.sh then builds
+       the stand-in ros2_ws/shims/tf2_msgs -->
   <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>

@@ -2,8 +2,9 @@
 
 Arguments: ``params_file`` (default: the installed config/simulator.yaml), ``scenario`` (initial
 pose and payload from a scenario; default none), ``play`` (also run the scenario player on that
-scenario, or pick_and_place if none is given), ``namespace`` (of both nodes and their topics,
-e.g. ``/loader2``; default: the root).
+scenario, or pick_and_place if none is given), ``namespace`` (of the nodes and their topics,
+e.g. ``/loader2``; default: the root), ``state_publisher`` (default true: also
+robot_description, /tf and tipover/markers).
 """
 
 from pathlib import Path
@@ -40,6 +41,11 @@ def generate_launch_description() -> LaunchDescription:
             DeclareLaunchArgument(
                 "play", default_value="false", description="also play the scenario's valve script"
             ),
+            DeclareLaunchArgument(
+                "state_publisher",
+                default_value="true",
+                description="also run the state publisher (robot_description, /tf, markers)",
+            ),
             Node(
                 package="tipover_msgs_sim",
                 executable="simulator_node",
@@ -56,6 +62,15 @@ def generate_launch_description() -> LaunchDescription:
                 parameters=[params_file, {"scenario": played}],
                 output="screen",
                 condition=IfCondition(LaunchConfiguration("play")),
+            ),
+            Node(
+                package="tipover_msgs_sim",
+                executable="state_publisher",
+                name="tipover_state_publisher",
+                namespace=LaunchConfiguration("namespace"),
+                parameters=[{"scenario": scenario}],
+                output="screen",
+                condition=IfCondition(LaunchConfiguration("state_publisher")),
             ),
         ]
     )

@@ -1,14 +1,22 @@
-"""State publisher node ``tipover_state_publisher``: the machine's URDF and its frames.
+"""State publisher node ``tipover_state_publisher``: the machine's URDF, frames and markers.
 
-Publishes ``robot_description`` (std_msgs/String, latched: transient local, depth 1; a relative
-name, so a namespace moves it) once at start, and, for every pair of ``/joint_states`` and
-``/base/state`` with the same stamp, the moving joints' transforms on ``/tf`` (``odom`` →
-``base_link`` through the base's x, heave and pitch joints, ``base_link`` → ``boom_link`` →
-``stick_link``) and once the fixed ones on ``/tf_static`` (``imu_link``, ``tracks_link``,
-``grapple_link``, ``payload_link``). Frames: :mod:`tipover_core.description`.
+Publishes ``robot_description`` (std_msgs/String, latched: transient local, depth 1) once at
+start, and, for every pair of ``joint_states`` and ``base/state`` with the same stamp, the
+moving joints' transforms on ``/tf`` (``odom`` → ``base_link`` through the base's x, heave and
+pitch joints, ``base_link`` → ``boom_link`` → ``stick_link``) and once the fixed ones on
+``/tf_static`` (``imu_link``, ``tracks_link``, ``grapple_link``, ``payload_link``). Frames:
+:mod:`tipover_core.description`. Relative names move with a namespace; ``/tf`` and
+``/tf_static`` stay global, as tf2 listens there (to run two machines in one domain, remap them
+or give each its own domain).
 
-``/tf`` and ``/tf_static`` need ``tf2_msgs``, which the PyPI ROS wheels do not carry: without
-it the node says so once and publishes ``robot_description`` alone.
+It also draws the predictor's ``tipover/margin`` as ``tipover/markers``
+(``visualization_msgs/MarkerArray``, :mod:`tipover_sim.markers`) at most every
+:data:`MARKER_PERIOD_S` of margin stamps, at the model state of the newest pair. Here rather
+than in the predictor: this node already holds the machine and the base pose that the mass
+centre and the ghost need, and the predictor's cycle is left as it was.
+
+``tf2_msgs`` is not among the PyPI ROS wheels: ``scripts/setup.sh`` builds a stand-in with
+its ``TFMessage`` (``ros2_ws/shims/tf2_msgs``) where no tf2_msgs is installed.
 
 Parameters (read once at start), as the simulator's so both describe the same machine:
 ``machine_yaml`` (``""``: bundled), ``scenario`` (its payload), ``payload_kg``.
@@ -20,25 +28,27 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
 from geometry_msgs.msg import TransformStamped
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray
 
 from tipover_core import description
 from tipover_core.frames import JOINT_NAMES
 from tipover_core.model import LogLoaderModel
 from tipover_core.scenarios import load_scenario
-from tipover_msgs_sim.msg import BaseState
-from tipover_ros import qos
+from tipover_msgs_sim.msg import BaseState, StabilityMargin
+from tipover_ros import convert, qos
 from tipover_ros.node_support import declare, run_node
 from tipover_sim import transforms
+from tipover_sim.markers import MarkerBuilder
 
-try:
-    from tf2_msgs.msg import TFMessage
-except ImportError:  # the PyPI wheels (ros-jazzy-common-interfaces) have no tf2_msgs
-    TFMessage = None
+MARKER_PERIOD_S = 0.1
+"""[s] of margin stamps between two marker arrays (10 Hz of the predictor's 50 Hz)."""
 
 LATCHED = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -77,19 +87,20 @@ class StatePublisherNode(Node):
         self._track = description.PivotTrack(self._model)
         self._joint_state: JointState | None = None
         self._base_state: BaseState | None = None
-        self.create_publisher(String, "robot_description", LATCHED).publish(
-            String(data=description.urdf(self._model))
-        )
-        if TFMessage is None:
-            self.get_logger().warning("tf2_msgs is not installed: no /tf and /tf_static")
-            return
+        self._state: tuple[np.ndarray, int] | None = None  # (q, phase) of the newest pair
+        self._last_marker_ns: int | None = None
+        urdf = description.urdf(self._model)
+        self._markers = MarkerBuilder(self._model, urdf)
+        self.create_publisher(String, "robot_description", LATCHED).publish(String(data=urdf))
+        self._pub_markers = self.create_publisher(MarkerArray, "tipover/markers", qos.MARGIN)
         self._pub_tf = self.create_publisher(TFMessage, "/tf", TF)
         static = transforms.fixed(self._joints, self.get_clock().now().to_msg())
         self.create_publisher(TFMessage, "/tf_static", LATCHED).publish(
             TFMessage(transforms=static)
         )
-        self.create_subscription(JointState, "/joint_states", self._on_joints, qos.STATE)
-        self.create_subscription(BaseState, "/base/state", self._on_base, qos.STATE)
+        self.create_subscription(JointState, "joint_states", self._on_joints, qos.STATE)
+        self.create_subscription(BaseState, "base/state", self._on_base, qos.STATE)
+        self.create_subscription(StabilityMargin, "tipover/margin", self._on_margin, qos.MARGIN)
 
     def _on_joints(self, msg: JointState) -> None:
         self._joint_state = msg
@@ -99,12 +110,21 @@ class StatePublisherNode(Node):
         self._base_state = msg
         self._publish_pair()
 
+    def _on_margin(self, msg: StabilityMargin) -> None:
+        ns = convert.stamp_to_ns(msg.header.stamp)
+        due = self._last_marker_ns is None or ns - self._last_marker_ns >= MARKER_PERIOD_S * 1e9
+        if self._state is None or not due:
+            return
+        self._last_marker_ns = ns
+        self._pub_markers.publish(self._markers.build(msg, *self._state))
+
     def moving_transforms(self, joints: JointState, base: BaseState) -> list[TransformStamped]:
         """The /tf transforms (``geometry_msgs/TransformStamped``) of one pair of states."""
         names = list(joints.name)
         q4, q5 = (joints.position[names.index(name)] for name in JOINT_NAMES)
         q, phase = self._track.q(base.phase, base.pitch, base.rear_edge_height,
                                  base.front_edge_height, q4, q5)  # fmt: skip
+        self._state = (q, phase)
         positions = description.joint_positions(self._model, q, phase)
         return transforms.moving(self._joints, positions, joints.header.stamp)
 
