@@ -3,8 +3,9 @@
 ``ros2 launch tipover_predictor tipover_launch.py [scenario:=safe_pick_and_place]``: the same
 loop as ``tipover run``. Arguments: ``scenario`` (default pick_and_place), ``sim_params`` and
 ``predictor_params`` (default: the installed config files), ``time_scale`` (other than 1.0
-runs every node on the simulator's /clock), ``namespace`` (of the three nodes and their topics,
-e.g. ``/loader2``, so that several machines share a domain; default: the root).
+runs every node on the simulator's /clock), ``namespace`` (of the nodes and their topics,
+e.g. ``/loader2``, so that several machines share a domain; default: the root),
+``state_publisher`` (default true: also robot_description, /tf and tipover/markers).
 """
 
 from pathlib import Path
@@ -12,6 +13,7 @@ from pathlib import Path
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
+from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
@@ -48,6 +50,11 @@ def generate_launch_description() -> LaunchDescription:
             DeclareLaunchArgument(
                 "time_scale", default_value="1.0", description="simulated seconds per wall second"
             ),
+            DeclareLaunchArgument(
+                "state_publisher",
+                default_value="true",
+                description="also run the state publisher (robot_description, /tf, markers)",
+            ),
             Node(
                 package="tipover_msgs_sim",
                 executable="simulator_node",
@@ -74,6 +81,15 @@ def generate_launch_description() -> LaunchDescription:
                 namespace=namespace,
                 parameters=[sim_params, {"scenario": scenario, "use_sim_time": sim_time}],
                 output="screen",
+            ),
+            Node(
+                package="tipover_msgs_sim",
+                executable="state_publisher",
+                name="tipover_state_publisher",
+                namespace=namespace,
+                parameters=[{"scenario": scenario, "use_sim_time": sim_time}],
+                output="screen",
+                condition=IfCondition(LaunchConfiguration("state_publisher")),
             ),
         ]
     )

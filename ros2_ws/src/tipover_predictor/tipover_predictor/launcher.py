@@ -1,6 +1,8 @@
 """``tipover run``: the whole loop from one command.
 
-It runs the simulator, predictor, scenario player and, with ``--record BAG``, the recorder.
+It runs the simulator, predictor, scenario player, the state publisher (robot_description,
+/tf and the ``tipover/markers`` for RViz or Foxglove; ``--no-state-publisher`` leaves it out)
+and, with ``--record BAG``, the recorder.
 
 The nodes run as separate processes on one DDS domain (``--domain-id``; by default the
 exported ``ROS_DOMAIN_ID``, else this launcher's own, derived from its pid so that two runs on
@@ -107,6 +109,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_new_bag,
         default="",
         help="also record every project topic into this new bag directory",
+    )
+    parser.add_argument(
+        "--no-state-publisher",
+        dest="state_publisher",
+        action="store_false",
+        help="do not run the state publisher (robot_description, /tf, tipover/markers)",
     )
     parser.add_argument(
         "--status-period",
@@ -253,6 +261,11 @@ def run(args: argparse.Namespace) -> int:
             env,
         ),
     }
+    if args.state_publisher:
+        describe = {"scenario": args.scenario, **machine, **clock}
+        children["state_publisher"] = _start(
+            _node_argv("tipover_sim.state_publisher", describe, ns), env
+        )
     print(
         f"tipover run: {args.scenario} on ROS_DOMAIN_ID={args.domain_id} "
         f"(watch it: ROS_DOMAIN_ID={args.domain_id} tipover echo {ns.rstrip('/')}/tipover/alert)",
