@@ -61,7 +61,8 @@ def render(scenario_name: str, output: Path) -> None:
             ax.fill(*xz[order].T, color=COLOURS.get(link_name, "#999999"), alpha=0.55,
                     edgecolor="black", linewidth=0.8)  # fmt: skip
         x, _, z = pose[:3, 3]
-        if link_name not in ("base_x_link", "base_heave_link", "payload_link"):
+        # massless links at the base or grapple origin would print over those labels
+        if link_name not in ("base_x_link", "base_heave_link", "tracks_link", "payload_link"):
             ax.plot(x, z, "k+", markersize=8)
             ax.annotate(link_name, (x, z), textcoords="offset points", xytext=(4, 4),
                         fontsize=8)  # fmt: skip
