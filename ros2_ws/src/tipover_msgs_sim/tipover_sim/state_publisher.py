@@ -112,7 +112,10 @@ class StatePublisherNode(Node):
 
     def _on_margin(self, msg: StabilityMargin) -> None:
         ns = convert.stamp_to_ns(msg.header.stamp)
-        due = self._last_marker_ns is None or ns - self._last_marker_ns >= MARKER_PERIOD_S * 1e9
+        # a stamp that went back (a replay restarted) starts the period afresh
+        due = self._last_marker_ns is None or not (
+            0 <= ns - self._last_marker_ns < MARKER_PERIOD_S * 1e9
+        )
         if self._state is None or not due:
             return
         self._last_marker_ns = ns
