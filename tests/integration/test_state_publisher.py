@@ -128,21 +128,28 @@ def test_tf_over_dds_puts_the_grapple_where_the_model_does(launch, probe):
     bases = probe.record(BaseState, "/base/state", qos.STATE)
     launch.start("state_publisher", "tipover_sim.state_publisher", scenario=SCENARIO)
     launch.start("simulator", "tipover_sim.simulator_node", scenario=SCENARIO)
-    assert probe.spin_until(lambda: len(tf) >= 20, TIMEOUT_S), launch.logs()
+
+    def key(stamp) -> tuple[int, int]:
+        return stamp.sec, stamp.nanosec
+
+    def matched() -> list:
+        """The /tf messages whose joint and base states the probe heard too (discovery lags)."""
+        joint_keys = {key(m.header.stamp) for _, m in joints}
+        base_keys = {key(m.header.stamp) for _, m in bases}
+        return [m for _, m in tf if key(m.transforms[0].header.stamp) in joint_keys & base_keys]
+
+    assert probe.spin_until(lambda: len(matched()) >= 10, TIMEOUT_S), launch.logs()
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
     static = probe.record(tf2_msgs.TFMessage, "/tf_static", latched)  # late: latched
     assert probe.spin_until(lambda: static, 10.0), launch.logs()
     model = LogLoaderModel()
-    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in joints}
-    base_by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec): m for _, m in bases}
+    by_stamp = {key(m.header.stamp): m for _, m in joints}
+    base_by_stamp = {key(m.header.stamp): m for _, m in bases}
     checked = 0
-    for _, msg in tf:
-        stamp = msg.transforms[0].header.stamp
-        key = (stamp.sec, stamp.nanosec)
-        if key not in by_stamp or key not in base_by_stamp:
-            continue
-        js, bs = by_stamp[key], base_by_stamp[key]
+    for msg in matched():
+        stamp = key(msg.transforms[0].header.stamp)
+        js, bs = by_stamp[stamp], base_by_stamp[stamp]
         q = np.array([0.0, bs.rear_edge_height, -bs.pitch, *js.position])
         pos = np.empty((4, 2))
         body_positions(model.mp, q, 1, pos)
