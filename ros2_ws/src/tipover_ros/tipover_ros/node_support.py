@@ -8,6 +8,7 @@ the values given on the command line or in a params file and names the rule a ba
 from __future__ import annotations
 
 import math
+import signal
 import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -95,7 +96,8 @@ def run_node(
 ) -> int:
     """Initialise rclpy, build the node, spin it, and tear everything down: a node's ``main``.
 
-    Ctrl-C and external shutdown are a clean exit (0), also when they interrupt the start-up;
+    Ctrl-C and external shutdown are a clean exit (0), also when they interrupt the start-up
+    and when a second Ctrl-C follows the first (a terminal and ``ros2 launch`` each send one);
     bad parameters are logged as fatal and give 1. ``-h`` or ``--help`` before any
     ``--ros-args`` prints the node's description and parameters instead (0).
 
@@ -111,6 +113,17 @@ def run_node(
     if "-h" in own or "--help" in own:
         _print_help(factory, params)
         return 0
+    try:
+        return _run(factory, args, spin)
+    except KeyboardInterrupt:
+        # a Ctrl-C that reached the teardown anyway (rclpy's shutdown restores Python's handler)
+        return 0
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # nor the interpreter's exit
+
+
+def _run(factory: Callable[[], Node], args: list[str] | None, spin: Callable[[Node], None]) -> int:
+    """:func:`run_node` after the help: init, build, spin, tear down."""
     rclpy.init(args=args)
     node = None
     try:
@@ -128,6 +141,9 @@ def run_node(
         if rclpy.ok():
             raise
     finally:
+        # Ctrl-C in a terminal reaches every process of its group, and ``ros2 launch`` sends
+        # its own SIGINT as well: the second must not interrupt the teardown of the first.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
