@@ -88,7 +88,10 @@ class SimulatorNode(Node):
         self._pub_base = self.create_publisher(BaseState, "base/state", qos.STATE)
         self._pub_imu = self.create_publisher(Imu, "base/imu", qos.STATE)
         self._pub_hydraulics = self.create_publisher(HydraulicState, "hydraulics/state", qos.STATE)
-        self._pub_clock = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
+        # advertised only when published: a /clock publisher in the graph says "run on me"
+        self._pub_clock = (
+            self.create_publisher(ClockMsg, "/clock", qos.CLOCK) if self._publish_clock else None
+        )
         # simulated time starts once the predictor's inputs have their audience
         self._gate = SubscriberGate.declared(
             self, [self._pub_joints, self._pub_imu], 0, "of joint states and IMU"
@@ -135,7 +138,7 @@ class SimulatorNode(Node):
         self._published_t = stepper.t
         snap = stepper.snapshot()
         t = self._start[1] + snap.t
-        if self._publish_clock:
+        if self._pub_clock is not None:
             self._pub_clock.publish(ClockMsg(clock=convert.s_to_stamp(t)))
         self._pub_joints.publish(convert.joint_state(snap, t))
         self._pub_base.publish(messages.base_state(snap, t, self._model))
