@@ -93,8 +93,8 @@ _DIAGNOSTIC_LEVEL = (
 """Diagnostic level per alert level (index = AlertLevel value)."""
 
 
-def diagnostics(out: MonitorOutput, t: float, name: str, hardware_id: str) -> DiagnosticArray:
-    """A one-status DiagnosticArray summarising the latest cycle, stamped ``t`` [s].
+def prediction_status(out: MonitorOutput) -> DiagnosticStatus:
+    """The status of the latest cycle (name and hardware id left to the caller).
 
     Levels: OK -> OK, CAUTION and WARNING -> WARN, DANGER -> ERROR, STALE -> STALE.
     """
@@ -110,14 +110,22 @@ def diagnostics(out: MonitorOutput, t: float, name: str, hardware_id: str) -> Di
         "payload_mass_kg": out.payload_mass,
         "cycle_time_ms": out.cycle_time * 1e3,
     }
-    status = DiagnosticStatus(
+    return DiagnosticStatus(
         level=_DIAGNOSTIC_LEVEL[int(out.level)],
-        name=name,
         message=f"{out.level_name}: {out.reason}" if out.reason else out.level_name,
-        hardware_id=hardware_id,
         values=[
             KeyValue(key=k, value=v if isinstance(v, str) else f"{v:.6g}")
             for k, v in figures.items()
         ],
     )
+
+
+def diagnostics(out: MonitorOutput, t: float, name: str, hardware_id: str) -> DiagnosticArray:
+    """A DiagnosticArray of :func:`prediction_status` alone, named ``name``, stamped ``t`` [s].
+
+    What the offline bags hold; the node adds its frequency statuses
+    (:mod:`tipover_ros.diagnostics`).
+    """
+    status = prediction_status(out)
+    status.name, status.hardware_id = name, hardware_id
     return DiagnosticArray(header=header(t), status=[status])

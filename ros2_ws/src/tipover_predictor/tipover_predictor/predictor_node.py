@@ -5,12 +5,19 @@ Subscribes ``/joint_states``, the base pitch from ``/base/imu`` or ``/base/state
 ``/valves/boom``, ``/valves/stick``, and hands them to a ``tipover_core.loop.PredictorLoop``,
 which decides the cycles (the same loop the offline evaluation of a bag drives): each joint
 state whose stamp crosses the next point of a ``1/rate_hz`` grid runs one cycle at that stamp,
-and a timer on the node clock (simulated with ``use_sim_time``) runs STALE cycles while joint
-states stop, or while the clock is behind them (it went back). The node clock is also the
+and a steady timer runs STALE cycles while joint states stop by the node clock (simulated with
+``use_sim_time``), or while that clock is behind them (it went back). The timers are steady so
+that a clock that stands still (the simulator stopped, or ``use_sim_time`` switched on with no
+``/clock``) cannot silence them, and that clock counts on in steady time while it stands
+(:mod:`tipover_ros.running_clock`): the inputs then go STALE as they would on a running clock. The node clock is also the
 monitor's arrival clock: an input stamped far ahead of it is rejected. It publishes
 ``/tipover/margin`` (StabilityMargin, stamped with the joint state it answers),
 ``/tipover/alert`` (TipoverAlert, latched: on every level change and every
-``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics``. Alert levels are defined in
+``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics`` in diagnostic_updater's conventions
+(:mod:`tipover_ros.diagnostics`, hardware id ``log_loader``): ``tipover_predictor: tip-over
+prediction`` (the latest cycle) and a frequency status per input topic (at least ``rate_hz``
+for joint states and pitch, ``1/deadman_s`` for each valve) and for ``/tipover/margin``
+(``rate_hz`` within 10 %). Alert levels are defined in
 ``tipover_core.alerts``. It takes inputs once ``/tipover/margin`` has ``min_subscribers``
 subscribers (default 0: at once; see :mod:`tipover_ros.subscriber_gate`), so that a recorder
 holds its answers from the first.
@@ -25,12 +32,13 @@ import sys
 import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from tipover_core.errors import StateError
+from tipover_core.frames import FUNCTION_NAMES
 from tipover_core.loop import Cycle, PredictorLoop
 from tipover_core.monitor import Monitor, MonitorConfig, MonitorOutput
 from tipover_core.monitor_config import MONITOR_KEYS
@@ -40,7 +48,9 @@ from tipover_predictor import messages, parameters
 from tipover_predictor.bags.topics import node_topic
 from tipover_predictor.pitch_sources import PITCH_SOURCES
 from tipover_ros import convert, qos
+from tipover_ros.diagnostics import FrequencyStatus, Updater
 from tipover_ros.node_support import run_node, subscribe_valves
+from tipover_ros.running_clock import RunningClock
 from tipover_ros.subscriber_gate import SubscriberGate
 
 
@@ -59,9 +69,12 @@ class PredictorNode(Node):
         self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
             params["pitch_source"]
         ]
+        self._clock = RunningClock(self._now, time.monotonic)
+        self._last: MonitorOutput | None = None
         self._pub_margin = self.create_publisher(StabilityMargin, "tipover/margin", qos.MARGIN)
         self._pub_alert = self.create_publisher(TipoverAlert, "tipover/alert", qos.ALERT)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+        self._diagnostics, self._rates = self._diagnostic_tasks(monitor.config)
         # inputs once the answers have their audience: a recorder then holds every answer
         # from the first, and with it the inputs the payload estimate took (evaluate --inputs
         # recorded); the sources wait in turn for this node's subscriptions
@@ -69,9 +82,30 @@ class PredictorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # no /clock runs before the inputs
         self._gate_timer = self.create_timer(0.02, self._open_inputs, clock=steady)
         self._open_inputs()
-        self._last: MonitorOutput | None = None
-        self.create_timer(1.0 / monitor.config.rate, self._on_cycle)
-        self.create_timer(1.0, self._on_diagnostics)
+        self.create_timer(1.0 / monitor.config.rate, self._on_cycle, clock=steady)
+        self.create_timer(1.0, self._on_diagnostics, clock=steady)
+
+    def _diagnostic_tasks(self, config: MonitorConfig) -> tuple[Updater, dict[str, FrequencyStatus]]:
+        """The /diagnostics tasks and the frequency status of each topic, by topic name."""
+        updater = Updater(self.get_name(), "log_loader")
+        updater.add("tip-over prediction", self._prediction_status)
+        start = self._clock.now()
+        expected = {
+            "joint_states": config.rate,
+            node_topic(self._pitch_topic): config.rate,
+            "valves/boom": 1.0 / config.deadman,
+            "valves/stick": 1.0 / config.deadman,
+        }
+        rates = {t: FrequencyStatus(f, start=start) for t, f in expected.items()}
+        rates["tipover/margin"] = FrequencyStatus(config.rate, config.rate, start=start)
+        for topic, rate in rates.items():
+            updater.add(f"{self.resolve_topic_name(topic)} topic status", rate)
+        return updater, rates
+
+    def _prediction_status(self, now: float) -> DiagnosticStatus:
+        if self._last is None:
+            return DiagnosticStatus(level=DiagnosticStatus.STALE, message="no cycle yet")
+        return messages.prediction_status(self._last)
 
     @property
     def monitor(self) -> Monitor:
@@ -82,15 +116,22 @@ class PredictorNode(Node):
         self.get_logger().warning(f"bad input: {err}", throttle_duration_sec=1.0)
 
     def _received(self) -> float | None:
-        """The node clock for the monitor's arrival checks; ``None`` before ``/clock`` runs."""
-        now = self._now()
+        """The node clock for the monitor's arrival checks; ``None`` before it has run at all.
+
+        It counts on while it stands (:mod:`tipover_ros.running_clock`): inputs stamped on a
+        clock the node no longer follows (``use_sim_time`` switched on with no ``/clock``) are
+        then far ahead of it, and rejected.
+        """
+        now = self._clock.now()
         return now if now > 0.0 else None
 
     def _on_joint_state(self, msg: JointState) -> None:
+        self._rates["joint_states"].tick()
         fields = convert.joint_state_fields(msg)
         self._publish(self.loop.on_joint_state(*fields, received=self._received()))
 
     def _on_pitch(self, msg: Any) -> None:
+        self._rates[node_topic(self._pitch_topic)].tick()
         received = self._received()
         try:
             fields = self._pitch_fields(msg)
@@ -107,12 +148,15 @@ class PredictorNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        self.create_subscription(JointState, "joint_states", self._on_joint_state, qos.STATE)
+        self.create_subscription(
+            JointState, "joint_states", self._on_joint_state, qos.SENSOR_INPUT
+        )
         pitch_topic = node_topic(self._pitch_topic)
-        self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, qos.STATE)
+        self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, qos.SENSOR_INPUT)
         subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:
+        self._rates[f"valves/{FUNCTION_NAMES[function]}"].tick()
         received = self._received()
         stamp = convert.stamp_or_arrival(msg.header.stamp, received)
         taken = self.loop.on_valves(stamp, function, msg.spool, received=received)
@@ -130,20 +174,25 @@ class PredictorNode(Node):
 
     def _on_cycle(self) -> None:
         """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
-        self._publish(self.loop.on_clock(self._now()))
+        now = self._clock.now()
+        if self._clock.stopped_for() > self.monitor.config.stale:
+            self.get_logger().warning(
+                f"the node clock has stood at {self._now():.3f} s for "
+                f"{self._clock.stopped_for():.1f} s (use_sim_time and no /clock?)",
+                throttle_duration_sec=5.0,
+            )
+        self._publish(self.loop.on_clock(now))
 
     def _publish(self, cycles: list[Cycle]) -> None:
         for c in cycles:
             self._pub_margin.publish(messages.stability_margin(c.out, c.time))
+            self._rates["tipover/margin"].tick()
             if c.alert:
                 self._pub_alert.publish(messages.tipover_alert(c.out, c.time))
             self._last = c.out
 
     def _on_diagnostics(self) -> None:
-        if self._last is not None:
-            self._pub_diag.publish(
-                messages.diagnostics(self._last, self._now(), self.get_name(), "log_loader")
-            )
+        self._pub_diag.publish(self._diagnostics.array(self._clock.now(), self._now()))
 
 
 def main(args: list[str] | None = None) -> int:
