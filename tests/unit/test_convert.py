@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -251,3 +253,35 @@ def test_diagnostics_level_mapping(cv, model, at_rest, level, expected):
     assert float(values["predicted_min_margin"]) == pytest.approx(
         out.predicted_min_margin, rel=1e-5
     )
+
+
+_MSG_DIR = Path(__file__).resolve().parents[2] / "ros2_ws/src/tipover_msgs_sim/msg"
+
+
+def _field_comments(name: str) -> dict[str, str]:
+    """``field: comment`` of the fields of ``<name>.msg`` (constants left out)."""
+    found = (re.match(r"^\S+\s+(\w+)\s*#(.*)$", line) for line in
+             (_MSG_DIR / f"{name}.msg").read_text().splitlines())  # fmt: skip
+    return {m[1]: m[2] for m in found if m}
+
+
+@pytest.mark.parametrize("name", ["StabilityMargin", "TipoverAlert"])
+def test_the_msg_says_which_fields_are_nan_when_stale(cv, model, name):
+    out = Monitor(model).step(3.0)  # no input at all: STALE
+    build = cv.stability_margin if name == "StabilityMargin" else cv.tipover_alert
+    msg = build(out, 3.0)
+    nan = {f for f in msg.get_fields_and_field_types()
+           if isinstance(getattr(msg, f), float) and math.isnan(getattr(msg, f))}  # fmt: skip
+    said = {f for f, comment in _field_comments(name).items() if "NaN when STALE" in comment}
+    # pitch and payload are the last known (NaN before the first pitch): not "when STALE"
+    assert said == nan - {"pitch"}
+
+
+def test_the_two_times_to_tip_over_say_how_they_differ_and_zmp_names_its_frame():
+    margin, alert = _field_comments("StabilityMargin"), _field_comments("TipoverAlert")
+    assert "nominal parameters" in margin["time_to_no_return"]
+    assert "parameter hypotheses" in alert["time_to_tipover"]
+    assert "StabilityMargin.time_to_no_return" in alert["time_to_tipover"]
+    assert "frame `ground`" in margin["zmp_x"]
+    conventions = (_MSG_DIR.parents[3] / "docs/conventions.md").read_text()
+    assert "| `ground` |" in conventions
