@@ -36,15 +36,14 @@ def test_desired_frequency_met_with_diagnostic_updaters_keys(dg):
     from diagnostic_msgs.msg import DiagnosticStatus
 
     freq = dg.FrequencyStatus(50.0, 50.0)
-    _run(freq, 50.0, 10.0)
-    freq.tick()
-    s = freq(10.5)
+    _run(freq, 50.0, 10.0)  # reports at 1, 2, ..., 10 s
+    s = freq(10.0)  # a report at once: over the 4 s since the report at 6 s
     assert (s.level, s.message) == (DiagnosticStatus.OK, "Desired frequency met")
     v = _values(s)
-    assert v["Events in window"] == str(4 * 50 + 1)  # the window: the last 5 reports
-    assert float(v["Duration of window (s)"]) == pytest.approx(4.5)
-    assert float(v["Actual frequency (Hz)"]) == pytest.approx(201 / 4.5)
-    assert v["Events since startup"] == "501"
+    assert v["Events in window"] == "200"  # the window: back to the 5th report before
+    assert float(v["Duration of window (s)"]) == pytest.approx(4.0)
+    assert float(v["Actual frequency (Hz)"]) == pytest.approx(50.0)
+    assert v["Events since startup"] == "500"
     assert float(v["Target frequency (Hz)"]) == 50.0
     assert float(v["Minimum acceptable frequency (Hz)"]) == pytest.approx(45.0)
     assert float(v["Maximum acceptable frequency (Hz)"]) == pytest.approx(55.0)

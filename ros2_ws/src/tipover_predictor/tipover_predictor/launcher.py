@@ -2,16 +2,17 @@
 
 It runs the simulator, predictor, scenario player and, with ``--record BAG``, the recorder.
 
-The nodes run as separate processes on one DDS domain (``--domain-id``; by default the
-exported ``ROS_DOMAIN_ID``, else this launcher's own, derived from its pid so that two runs on
-a machine do not cross-talk) with
-discovery kept on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise. The
-scenario player starts once the predictor gives valid margins, so the script is not played
-into a void. While it runs the launcher prints one line per alert-level change and a status
-line every ``--status-period`` seconds. It stops every node (SIGINT, then SIGKILL after a
-grace period) when the scenario ends, on Ctrl-C or SIGTERM, or when a node dies; the exit
-code is 1 if a node crashed or had to be killed, else 0. With ``--namespace /loader2`` every
-node runs in that namespace (``--ros-args -r __ns:=/loader2``), so its topics are
+The nodes run as separate processes on one DDS domain (``--domain-id``; by default the exported
+``ROS_DOMAIN_ID``, else this launcher's own, derived from its pid so that two runs on a machine
+do not cross-talk) with discovery kept on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE``
+says otherwise. The scenario player starts once the predictor gives valid margins, and plays
+once simulator and predictor subscribe to its valve topics, so the script is not played into a
+void (the launch file ``tipover_launch.py`` holds the player the same way and also ends with
+it). While it runs the launcher prints one line per alert-level change and a status line every
+``--status-period`` seconds. It stops every node (SIGINT, then SIGKILL after a grace period)
+when the scenario ends (unless ``--keep-alive``), on Ctrl-C or SIGTERM, or when a node dies;
+the exit code is 1 if a node crashed or had to be killed, else 0. With ``--namespace /loader2``
+every node runs in that namespace (``--ros-args -r __ns:=/loader2``), so its topics are
 ``/loader2/joint_states``, ``/loader2/tipover/margin``, …: several machines can share a domain.
 """
 
@@ -95,6 +96,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="simulated seconds per wall second; other than 1 runs on /clock",
     )
     parser.add_argument("--loop", action="store_true", help="repeat the scenario until Ctrl-C")
+    parser.add_argument(
+        "--keep-alive",
+        action="store_true",
+        help="keep simulator and predictor running after the scenario ends, until Ctrl-C",
+    )
     parser.add_argument(
         "--contact",
         choices=("compliant", "rigid"),
@@ -266,6 +272,7 @@ def run(args: argparse.Namespace) -> int:
     printer = StreamPrinter(args.status_period, ns)
     problems: list[str] = []
     started = time.monotonic()
+    finished = False  # the player has played the scenario to its end
     try:
         while not stop.is_set():
             rclpy.spin_once(printer, timeout_sec=0.05)
@@ -278,8 +285,11 @@ def run(args: argparse.Namespace) -> int:
             for name, proc in children.items():
                 code = proc.poll()
                 if code == 0 and name == "player":
-                    print(f"tipover run: {args.scenario} finished", flush=True)
-                    stop.set()
+                    if not finished:
+                        print(f"tipover run: {args.scenario} finished", flush=True)
+                        finished = True
+                    if not args.keep_alive:
+                        stop.set()
                 elif code is not None:
                     problems.append(f"{name} exited with code {code}")
                     stop.set()

@@ -9,8 +9,9 @@ and a steady timer runs STALE cycles while joint states stop by the node clock (
 ``use_sim_time``), or while that clock is behind them (it went back). The timers are steady so
 that a clock that stands still (the simulator stopped, or ``use_sim_time`` switched on with no
 ``/clock``) cannot silence them, and that clock counts on in steady time while it stands
-(:mod:`tipover_ros.running_clock`): the inputs then go STALE as they would on a running clock. The node clock is also the
-monitor's arrival clock: an input stamped far ahead of it is rejected. It publishes
+(:mod:`tipover_ros.running_clock`): the inputs then go STALE as they would on a running clock.
+That running clock is also the monitor's arrival clock: an input stamped far ahead of it is
+rejected. It publishes
 ``/tipover/margin`` (StabilityMargin, stamped with the joint state it answers),
 ``/tipover/alert`` (TipoverAlert, latched: on every level change and every
 ``alert_heartbeat_s``) and, at 1 Hz, ``/diagnostics`` in diagnostic_updater's conventions
@@ -85,7 +86,9 @@ class PredictorNode(Node):
         self.create_timer(1.0 / monitor.config.rate, self._on_cycle, clock=steady)
         self.create_timer(1.0, self._on_diagnostics, clock=steady)
 
-    def _diagnostic_tasks(self, config: MonitorConfig) -> tuple[Updater, dict[str, FrequencyStatus]]:
+    def _diagnostic_tasks(
+        self, config: MonitorConfig
+    ) -> tuple[Updater, dict[str, FrequencyStatus]]:
         """The /diagnostics tasks and the frequency status of each topic, by topic name."""
         updater = Updater(self.get_name(), "log_loader")
         updater.add("tip-over prediction", self._prediction_status)
@@ -148,9 +151,7 @@ class PredictorNode(Node):
             return
         self.destroy_timer(self._gate_timer)
         self._gate_timer = None
-        self.create_subscription(
-            JointState, "joint_states", self._on_joint_state, qos.SENSOR_INPUT
-        )
+        self.create_subscription(JointState, "joint_states", self._on_joint_state, qos.SENSOR_INPUT)
         pitch_topic = node_topic(self._pitch_topic)
         self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, qos.SENSOR_INPUT)
         subscribe_valves(self, ValveCommand, self._on_valve)

@@ -40,8 +40,7 @@ def status(level: int, message: str, values: Sequence[tuple[str, object]]) -> Di
         level=level,
         message=message,
         values=[
-            KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v))
-            for k, v in values
+            KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in values
         ],
     )
 
