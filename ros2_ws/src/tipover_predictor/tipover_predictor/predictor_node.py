@@ -70,7 +70,7 @@ class PredictorNode(Node):
         self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
             params["pitch_source"]
         ]
-        self._clock = RunningClock(self._now, time.monotonic)
+        self._time = RunningClock(self._now, time.monotonic)
         self._last: MonitorOutput | None = None
         self._pub_margin = self.create_publisher(StabilityMargin, "tipover/margin", qos.MARGIN)
         self._pub_alert = self.create_publisher(TipoverAlert, "tipover/alert", qos.ALERT)
@@ -92,7 +92,7 @@ class PredictorNode(Node):
         """The /diagnostics tasks and the frequency status of each topic, by topic name."""
         updater = Updater(self.get_name(), "log_loader")
         updater.add("tip-over prediction", self._prediction_status)
-        start = self._clock.now()
+        start = self._time.now()
         expected = {
             "joint_states": config.rate,
             node_topic(self._pitch_topic): config.rate,
@@ -125,7 +125,7 @@ class PredictorNode(Node):
         clock the node no longer follows (``use_sim_time`` switched on with no ``/clock``) are
         then far ahead of it, and rejected.
         """
-        now = self._clock.now()
+        now = self._time.now()
         return now if now > 0.0 else None
 
     def _on_joint_state(self, msg: JointState) -> None:
@@ -175,11 +175,11 @@ class PredictorNode(Node):
 
     def _on_cycle(self) -> None:
         """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
-        now = self._clock.now()
-        if self._clock.stopped_for() > self.monitor.config.stale:
+        now = self._time.now()
+        if self._time.stopped_for() > self.monitor.config.stale:
             self.get_logger().warning(
                 f"the node clock has stood at {self._now():.3f} s for "
-                f"{self._clock.stopped_for():.1f} s (use_sim_time and no /clock?)",
+                f"{self._time.stopped_for():.1f} s (use_sim_time and no /clock?)",
                 throttle_duration_sec=5.0,
             )
         self._publish(self.loop.on_clock(now))
@@ -193,7 +193,7 @@ class PredictorNode(Node):
             self._last = c.out
 
     def _on_diagnostics(self) -> None:
-        self._pub_diag.publish(self._diagnostics.array(self._clock.now(), self._now()))
+        self._pub_diag.publish(self._diagnostics.array(self._time.now(), self._now()))
 
 
 def main(args: list[str] | None = None) -> int:
