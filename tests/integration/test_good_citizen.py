@@ -70,8 +70,10 @@ def test_the_predictor_hears_best_effort_sensor_drivers(launch, probe):
     """A driver publishing joint states and IMU best effort (REP-2003) gives valid margins.
 
     The simulator runs in ``/driver``; the probe relays its joint states and IMU to the root
-    namespace with a best-effort publisher, as a sensor driver would publish them.
+    namespace with a best-effort publisher, as a sensor driver would publish them. The
+    predictor's /diagnostics then report the rates it hears, in diagnostic_updater's names.
     """
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Imu, JointState
 
@@ -84,6 +86,7 @@ def test_the_predictor_hears_best_effort_sensor_drivers(launch, probe):
         pub = node.create_publisher(msg_type, f"/{topic}", best_effort)
         node.create_subscription(msg_type, f"/driver/{topic}", pub.publish, qos.STATE)
     margins = probe.record(StabilityMargin, "/tipover/margin", qos.MARGIN)
+    diagnostics = probe.record(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
     launch.start(
         "simulator", "tipover_sim.simulator_node", "--ros-args", "-r", "__ns:=/driver",
         "-p", f"scenario:={SCENARIO}",
@@ -93,6 +96,16 @@ def test_the_predictor_hears_best_effort_sensor_drivers(launch, probe):
         lambda: any(m.level != AlertLevel.STALE for _, m in margins), READY_TIMEOUT_S
     ), launch.logs()
     assert "incompatible QoS" not in launch.log("predictor")
+    n = len(diagnostics)
+    assert probe.spin_until(lambda: len(diagnostics) > n + 5, 10.0)  # a full window
+    statuses = {s.name: s for s in diagnostics[-1][1].status}
+    assert {s.hardware_id for s in statuses.values()} == {"log_loader"}
+    joints = statuses["tipover_predictor: /joint_states topic status"]
+    values = {kv.key: kv.value for kv in joints.values}
+    print(f"\n/joint_states heard at {values['Actual frequency (Hz)']} Hz: {joints.message}")
+    assert joints.message == "Desired frequency met"
+    assert "tipover_predictor: tip-over prediction" in statuses
+    assert "tipover_predictor: /tipover/margin topic status" in statuses
 
 
 def test_the_simulator_advertises_clock_only_when_it_publishes_it(launch, probe):
