@@ -44,3 +44,12 @@ def test_a_clock_switched_to_an_absent_sim_time_counts_from_zero():
     assert clock.now() == 0.0
     c.steady = 7.1
     assert clock.now() == pytest.approx(2.0)
+
+
+def test_a_clock_that_never_ran_is_not_extrapolated():
+    c = _Clocks(0.0, 5.0)  # use_sim_time before the first /clock, or a node fed by hand
+    clock = c.running()
+    c.steady = 9.0
+    assert (clock.now(), clock.ran) == (0.0, False)
+    c.node = 0.01
+    assert (clock.now(), clock.ran) == (0.01, True)

@@ -176,6 +176,8 @@ class PredictorNode(Node):
     def _on_cycle(self) -> None:
         """Timer: report STALE while no (valid) joint state comes, or the clock went back."""
         now = self._time.now()
+        if not self._time.ran:
+            return  # a clock that never ran (no /clock yet): no cycle time to report at
         if self._time.stopped_for() > self.monitor.config.stale:
             self.get_logger().warning(
                 f"the node clock has stood at {self._now():.3f} s for "
