@@ -16,7 +16,8 @@ READY_TIMEOUT_S = 180.0  # first output: three processes compile the kernels at 
 
 
 def _status(diag) -> dict[str, str]:
-    (status,) = diag.status
+    """The prediction's status (the others are the topics' frequency statuses)."""
+    (status,) = [st for st in diag.status if st.name.endswith(": tip-over prediction")]
     return {"message": status.message, **{kv.key: kv.value for kv in status.values}}
 
 
