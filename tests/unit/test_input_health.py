@@ -15,7 +15,7 @@ import pytest
 from tipover_core.alerts import AlertLevel
 from tipover_core.errors import StateError
 from tipover_core.hydraulics import cylinder_state
-from tipover_core.input_limits import EFFORT_MARGIN, effort_limits, joint_limits
+from tipover_core.input_limits import EFFORT_MARGIN, STROKE_SLACK, effort_limits, joint_limits
 from tipover_core.loop import Cycle, PredictorLoop
 from tipover_core.model import LogLoaderModel
 from tipover_core.monitor import Monitor
@@ -64,15 +64,17 @@ def _first_warning(cycles: list[Cycle]) -> float:
 
 
 # ------------------------------------------------------------------ item 1: ranges, healing
-def test_effort_limits_are_the_reliefs_through_the_largest_moment_arm(model):
-    """A relief-limited cylinder force through every arm over the joint range stays within."""
+def test_effort_limits_are_the_reliefs_and_the_end_stops_through_the_largest_arm(model):
+    """The relief-limited force and the end-stop cushion at the slack, through every arm."""
     limits = effort_limits(model)
     for j, (fn, (lo, hi)) in enumerate(
         zip((model.hydraulics.boom, model.hydraulics.stick), joint_limits(model), strict=True)
     ):
-        force = fn.relief_pressure * max(fn.cap_area, fn.rod_area)
+        force = fn.relief_pressure * max(fn.cap_area, fn.rod_area) * EFFORT_MARGIN
+        force += fn.cylinders * fn.end_stiffness * STROKE_SLACK
         arms = [abs(cylinder_state(model.hp, j, q)[1]) for q in np.linspace(lo, hi, 97)]
-        assert force * max(arms) * EFFORT_MARGIN <= limits[j] <= 1.01 * force * max(arms) * 2.0
+        assert force * max(arms) <= limits[j] <= 1.01 * force * max(arms)
+        assert limits[j] < 1e12  # the absurd efforts below stay absurd
 
 
 def test_the_scenarios_efforts_are_within_the_limits():

@@ -56,7 +56,10 @@ def joint_limits(model: LogLoaderModel) -> tuple[tuple[float, float], ...]:
 def effort_limits(model: LogLoaderModel) -> tuple[float, float]:
     """Largest possible ``|τ4|``, ``|τ5|`` [N·m] of the boom and stick (module docstring).
 
-    ``EFFORT_MARGIN × p_relief × max(A_cap, A_rod) × max |dL/dq|`` over :func:`joint_limits`.
+    ``(EFFORT_MARGIN × p_relief × max(A_cap, A_rod) + n_cyl × k_end × STROKE_SLACK) ×
+    max |dL/dq|`` over :func:`joint_limits`: the hydraulic force, and the end-stop cushion's at
+    the deepest penetration those angles allow (a generated heavy task leaned on the boom's stop
+    with 1.29e6 N·m, above the hydraulic 1.28e6).
     """
     out = []
     for j, (fn, (lo, hi)) in enumerate(
@@ -64,7 +67,11 @@ def effort_limits(model: LogLoaderModel) -> tuple[float, float]:
     ):
         arm = max(abs(cylinder_state(model.hp, j, float(q))[1])
                   for q in np.linspace(lo, hi, _ARM_SAMPLES))  # fmt: skip
-        out.append(EFFORT_MARGIN * fn.relief_pressure * max(fn.cap_area, fn.rod_area) * arm)
+        hydraulic = EFFORT_MARGIN * fn.relief_pressure * max(fn.cap_area, fn.rod_area)
+        # a cylinder against its end stop carries the load mechanically, through the cushion,
+        # beyond what the reliefs allow: up to its force at the deepest possible penetration
+        cushion = fn.cylinders * fn.end_stiffness * STROKE_SLACK
+        out.append((hydraulic + cushion) * arm)
     return out[0], out[1]
 
 
