@@ -35,6 +35,12 @@ checks both on a live run.
 :func:`evaluate_bag` writes the margins and alerts to a new bag (``/tipover/margin``,
 ``/tipover/alert``) and a CSV, and returns the :class:`~.summary.BagSummary` against the
 bag's ground truth (``/base/state``).
+
+This module is about 750 lines, and one: the offline driver's arrival clock, its gap ticks,
+its recorded-input replay and the skip accounting all act on the one ``OfflinePredictor``
+state that ``evaluate_bag`` reads and writes out; the pieces that do not (parameters file,
+the fleet table) live in ``bags.fleet`` and the core's schema. Splitting the recorded-input
+replay into a module of its own is the next step if it grows.
 """
 
 from __future__ import annotations
