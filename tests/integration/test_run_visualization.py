@@ -34,8 +34,8 @@ def test_the_state_publisher_option():
 
     parser = argparse.ArgumentParser()
     add_arguments(parser)
-    assert parser.parse_args([]).state_publisher is True
-    assert parser.parse_args(["--no-state-publisher"]).state_publisher is False
+    assert parser.parse_args([]).state_publisher is False
+    assert parser.parse_args(["--state-publisher"]).state_publisher is True
 
 
 def test_a_run_publishes_the_machine_and_its_markers_in_its_namespace(
@@ -57,7 +57,7 @@ def test_a_run_publishes_the_machine_and_its_markers_in_its_namespace(
     tf = probe.record(TFMessage, "/tf", QoSProfile(depth=100))
     run = subprocess.Popen(
         [sys.executable, "-m", "tipover_predictor", "run", "--scenario", str(scenario),
-         "--domain-id", str(ros_domain_id), "--namespace", NAMESPACE],
+         "--domain-id", str(ros_domain_id), "--namespace", NAMESPACE, "--state-publisher"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )  # fmt: skip
     try:

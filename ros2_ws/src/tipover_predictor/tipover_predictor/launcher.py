@@ -1,8 +1,9 @@
 """``tipover run``: the whole loop from one command.
 
-It runs the simulator, predictor, scenario player, the state publisher (robot_description,
-/tf and the ``tipover/markers`` for RViz or Foxglove; ``--no-state-publisher`` leaves it out)
-and, with ``--record BAG``, the recorder.
+It runs the simulator, predictor and scenario player, with ``--state-publisher`` the state
+publisher (robot_description, /tf and the ``tipover/markers`` for RViz or Foxglove; off by
+default: its 100 Hz /tf costs about a sixth of a core, which on a 2-core machine puts the
+predictor behind its inputs) and, with ``--record BAG``, the recorder.
 
 The nodes run as separate processes on one DDS domain (``--domain-id``; by default the exported
 ``ROS_DOMAIN_ID``, else this launcher's own, derived from its pid so that two runs on a machine
@@ -117,10 +118,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also record every project topic into this new bag directory",
     )
     parser.add_argument(
-        "--no-state-publisher",
-        dest="state_publisher",
-        action="store_false",
-        help="do not run the state publisher (robot_description, /tf, tipover/markers)",
+        "--state-publisher",
+        action="store_true",
+        help="also run the state publisher (robot_description, /tf, tipover/markers)",
     )
     parser.add_argument(
         "--status-period",
