@@ -79,7 +79,10 @@ def run(tmp_path_factory, ros_domain_id) -> Run:
         bag = tmp / "live"
         processes.start("recorder", "tipover_predictor.bags.recorder_node", output=str(bag))
         processes.start("simulator", "tipover_sim.simulator_node", scenario="pick_and_place")
-        processes.start("predictor", "tipover_predictor.predictor_node", payload_kg=PAYLOAD_KG)
+        # reliable inputs: a best-effort reader of a busy node can lose joint states that the
+        # recorder keeps, and the replay would then remember samples the node never had
+        processes.start("predictor", "tipover_predictor.predictor_node", payload_kg=PAYLOAD_KG,
+                        sensor_reliability="reliable")  # fmt: skip
         node = rclpy.create_node("live_probe", context=context)
         valid = []
         node.create_subscription(StabilityMargin, "/tipover/margin",

@@ -229,6 +229,14 @@ PARAMETERS: tuple[Param, ...] = (
         choices=("imu", "base_state"),
     ),
     Param(
+        "sensor_reliability",
+        "best_effort",
+        "",
+        "QoS of the joint-state and pitch subscriptions: best_effort matches every driver "
+        "(REP-2003); reliable loses no sample to a busy reader, which a bit-for-bit replay needs",
+        choices=("best_effort", "reliable"),
+    ),
+    Param(
         "alert_heartbeat_s", 1.0, "s", "/tipover/alert is republished at least this often", POSITIVE
     ),
     Param(

@@ -18,6 +18,7 @@
     suspension_band: 0.3      # [1] relative stiffness and damping drop of the soft-suspension hypothesis
     joint_names: [boom_joint, stick_joint] # names of the boom and stick joints in sensor_msgs/JointState
     pitch_source: imu         # base pitch from /base/imu (imu) or /base/state (base_state)
+    sensor_reliability: best_effort # QoS of the joint-state and pitch subscriptions: best_effort matches every driver (REP-2003); reliable loses no sample to a busy reader, which a bit-for-bit replay needs
     alert_heartbeat_s: 1.0    # [s] /tipover/alert is republished at least this often
     min_subscribers: 0        # subscribers of /tipover/margin to wait for before taking inputs (tipover run --record: 2)
     wait_s: 10.0              # [s] then take inputs with one subscriber

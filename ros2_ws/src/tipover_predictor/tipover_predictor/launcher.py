@@ -247,7 +247,9 @@ def run(args: argparse.Namespace) -> int:
                  "min_subscribers": 1 + recorder}  # fmt: skip
     # with --record the predictor takes inputs once the recorder (and this launcher's status
     # line) hear its answers, so that the bag holds them from the first
-    predictor = {"min_subscribers": 2 if recorder else 0}
+    # its own simulator publishes reliably: reliable inputs lose no sample to a busy predictor,
+    # so a recorded run replays bit for bit
+    predictor = {"min_subscribers": 2 if recorder else 0, "sensor_reliability": "reliable"}
     if sim_time:
         simulator.update(publish_clock=True, time_scale=float(args.time_scale))
     player = {"scenario": args.scenario, "loop": args.loop, **clock,

@@ -75,6 +75,8 @@ class PredictorNode(Node):
         self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
             params["pitch_source"]
         ]
+        self._sensor_qos = (qos.SENSOR_INPUT_RELIABLE if params["sensor_reliability"] == "reliable"
+                            else qos.SENSOR_INPUT)  # fmt: skip
         self._time = RunningClock(self._now, time.monotonic)
         self._last: MonitorOutput | None = None
         self._pub_margin = self.create_publisher(StabilityMargin, "tipover/margin", qos.MARGIN)
@@ -176,9 +178,9 @@ class PredictorNode(Node):
         self._gate_timer = None
         self.create_subscription(JointState, "joint_states",
                                  lambda msg, info: self._on_joint_state(msg, info),
-                                 qos.SENSOR_INPUT)  # fmt: skip
+                                 self._sensor_qos)  # fmt: skip
         pitch_topic = node_topic(self._pitch_topic)
-        self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, qos.SENSOR_INPUT)
+        self.create_subscription(self._pitch_type, pitch_topic, self._on_pitch, self._sensor_qos)
         subscribe_valves(self, ValveCommand, self._on_valve)
 
     def _on_valve(self, function: int, msg: ValveCommand) -> None:

@@ -44,6 +44,15 @@ SENSOR_INPUT = QoSProfile(
 """The predictor's subscriptions to /joint_states and its pitch source (REP-2003 sensor data:
 best effort, so reliable and best-effort drivers both match)."""
 
+SENSOR_INPUT_RELIABLE = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""The same, reliable (``sensor_reliability:=reliable``): no sample lost to a busy reader, so a
+recorded run replays bit for bit; refuses best-effort publishers."""
+
 VALVE = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=10,

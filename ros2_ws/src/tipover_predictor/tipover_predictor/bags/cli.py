@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from tipover_core.errors import ModelError
 from tipover_predictor.bags.errors import BagError, UnknownTypeError
+from tipover_predictor.bags.outputs import bag_outputs, clear_output
 
 if TYPE_CHECKING:
     from tipover_predictor.bags.evaluate import Settings
@@ -68,53 +69,6 @@ def _play(args: argparse.Namespace) -> int:
     return player.run(args)
 
 
-def _bag_outputs(bag: Path) -> Path:
-    """The default output bag ``<bag>_evaluated`` beside the bag (``.`` is the folder's name).
-
-    Raises:
-        BagError: the path has no name to derive one from (``/``).
-    """
-    src = bag.resolve() if bag.name in ("", ".", "..") else bag
-    if src.is_file():  # one file of a bag: beside the bag, else beside the file
-        src = src.parent if (src.parent / "metadata.yaml").is_file() else src.with_suffix("")
-    if not src.name:
-        raise BagError(bag, "has no name to name the outputs after; give -o/--csv or --no-output")
-    return src.with_name(src.name + "_evaluated")
-
-
-def _is_bag_dir(path: Path) -> bool:
-    return path.is_dir() and all(
-        p.is_file() and not p.is_symlink() and (p.name == "metadata.yaml" or p.suffix == ".mcap")
-        for p in path.iterdir()
-    )
-
-
-def _clear_output(path: Path, kind: str, force: bool) -> None:
-    """Make way for an output: refuse a symlink always, an existing one without ``force``.
-
-    A symlink would send the output elsewhere than the path printed; with ``force`` an
-    existing CSV file or output bag (a folder of ``metadata.yaml`` and ``.mcap`` files only)
-    is removed, anything else is refused.
-
-    Raises:
-        BagError: the output path is a symlink, exists without ``force``, or is not replaceable.
-    """
-    if path.is_symlink():
-        raise BagError(path, f"is a symlink; the {kind} is not written through it")
-    if not path.exists():
-        return
-    if not force:
-        raise BagError(path, f"exists already; --force replaces the {kind}")
-    if kind == "CSV" and path.is_file():
-        path.unlink()
-    elif kind == "output bag" and _is_bag_dir(path):
-        for p in path.iterdir():
-            p.unlink()
-        path.rmdir()
-    else:
-        raise BagError(path, f"exists and is not a {kind}; it is not replaced")
-
-
 def _evaluate(args: argparse.Namespace) -> int:
     from tipover_predictor.bags.evaluate import Settings
     from tipover_predictor.bags.fleet import find_bags
@@ -150,7 +104,7 @@ def _evaluate_many(args: argparse.Namespace, bags: list[Path], settings: Setting
     if args.inputs != "stamps":
         raise BagError(Path(args.bag[0]), "--inputs recorded takes one bag")
     table = Path(args.table)
-    _clear_output(table, "CSV", args.force)
+    clear_output(table, "CSV", args.force)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     columns = ("bags", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=Console(stderr=True), disable=not progress) as bar:
@@ -174,11 +128,11 @@ def _evaluate_one(args: argparse.Namespace, bag: Path, settings: Settings) -> in
         pass
     output = args.output
     if output is None and not args.no_output:
-        output = _bag_outputs(bag)
+        output = bag_outputs(bag)
     csv_path = args.csv or (Path(output).with_name(Path(output).name + ".csv") if output else None)
     for path, kind in ((output, "output bag"), (csv_path, "CSV")):
         if path is not None:
-            _clear_output(Path(path), kind, args.force)
+            clear_output(Path(path), kind, args.force)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     ev = evaluate_bag(
         bag,

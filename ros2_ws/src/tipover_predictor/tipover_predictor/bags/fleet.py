@@ -215,12 +215,12 @@ def evaluate_one(bag: Path, settings: Settings, allow_gaps: bool = False,
     try:
         out = csv_path = None
         if outputs:
-            from tipover_predictor.bags.cli import _bag_outputs, _clear_output
+            from tipover_predictor.bags.outputs import bag_outputs, clear_output
 
-            out = _bag_outputs(bag)
+            out = bag_outputs(bag)
             csv_path = out.with_name(out.name + ".csv")
-            _clear_output(out, "output bag", True)
-            _clear_output(csv_path, "CSV", True)
+            clear_output(out, "output bag", True)
+            clear_output(csv_path, "CSV", True)
         ev = evaluate_bag(bag, settings=settings, output=out, csv_path=csv_path,
                           allow_gaps=allow_gaps)  # fmt: skip
     except Exception as err:  # a bad bag is a row, never the end of the run
