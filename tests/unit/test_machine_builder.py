@@ -90,6 +90,23 @@ def test_the_simulator_node_runs_the_scenarios_machine(ros_context, name):
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_state_publisher_describes_the_scenarios_machine(ros_context, name):
+    """Its URDF and frames come from the machine the simulator runs (soft_ground's springs…)."""
+    from rclpy.parameter import Parameter
+
+    from tipover_sim.state_publisher import StatePublisherNode
+
+    node = StatePublisherNode(
+        context=ros_context, parameter_overrides=[Parameter("scenario", value=name)]
+    )
+    try:
+        _same(node._model, load_scenario(name).model())
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.ros
 def test_simulator_parameters_override_the_scenarios_machine(ros_context):
     from rclpy.parameter import Parameter
 

@@ -19,7 +19,8 @@ centre and the ghost need, and the predictor's cycle is left as it was.
 its ``TFMessage`` (``ros2_ws/shims/tf2_msgs``) where no tf2_msgs is installed.
 
 Parameters (read once at start), as the simulator's so both describe the same machine:
-``machine_yaml`` (``""``: bundled), ``scenario`` (its payload), ``payload_kg``.
+``machine_yaml`` (``""``: bundled), ``scenario`` (its machine sections and payload, through
+``tipover_core.scenarios.build_machine`` as in the simulator), ``payload_kg``.
 
 Run: ``python -m tipover_sim.state_publisher --ros-args -p scenario:=pick_and_place``.
 """
@@ -39,8 +40,7 @@ from visualization_msgs.msg import MarkerArray
 
 from tipover_core import description
 from tipover_core.frames import JOINT_NAMES
-from tipover_core.model import LogLoaderModel
-from tipover_core.scenarios import load_scenario
+from tipover_core.scenarios import build_machine, load_scenario
 from tipover_msgs_sim.msg import BaseState, StabilityMargin
 from tipover_ros import convert, qos
 from tipover_ros.node_support import declare, run_node
@@ -73,16 +73,13 @@ class StatePublisherNode(Node):
     def __init__(self, **kwargs) -> None:
         """Build the description and wire the topics; ``kwargs`` go to ``Node``."""
         super().__init__("tipover_state_publisher", **kwargs)
-        scenario_name = declare(self, "scenario", "", "scenario whose payload to describe")
+        scenario_name = declare(self, "scenario", "", "scenario whose machine to describe")
         scenario = load_scenario(scenario_name) if scenario_name else None
-        base = LogLoaderModel(declare(self, "machine_yaml", "", "machine YAML, empty: bundled")
-                              or None)  # fmt: skip
-        payload = base.params.payload_mass
-        if scenario is not None and scenario.payload_mass is not None:
-            payload = scenario.payload_mass
-        self._model = LogLoaderModel(
-            base.params, payload_mass=declare(self, "payload_kg", payload, "payload [kg]")
-        )
+        machine_yaml = declare(self, "machine_yaml", "", "machine YAML, empty: bundled")
+        # the one builder, as the simulator: the scenario's machine sections and payload
+        base = build_machine(scenario, machine_yaml)
+        payload = declare(self, "payload_kg", base.params.payload_mass, "payload [kg]")
+        self._model = build_machine(scenario, machine_yaml, payload_mass=payload)
         self._joints = description.joints(self._model)
         self._track = description.PivotTrack(self._model)
         self._joint_state: JointState | None = None
