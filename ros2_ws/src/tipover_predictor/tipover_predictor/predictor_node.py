@@ -75,7 +75,8 @@ class PredictorNode(Node):
         self._pitch_topic, self._pitch_type, self._pitch_fields = PITCH_SOURCES[
             params["pitch_source"]
         ]
-        self._sensor_qos = (qos.SENSOR_INPUT_RELIABLE if params["sensor_reliability"] == "reliable"
+        # reliable inputs are the publishers' own profile (qos.STATE)
+        self._sensor_qos = (qos.STATE if params["sensor_reliability"] == "reliable"
                             else qos.SENSOR_INPUT)  # fmt: skip
         self._time = RunningClock(self._now, time.monotonic)
         self._last: MonitorOutput | None = None

@@ -42,16 +42,9 @@ SENSOR_INPUT = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """The predictor's subscriptions to /joint_states and its pitch source (REP-2003 sensor data:
-best effort, so reliable and best-effort drivers both match)."""
-
-SENSOR_INPUT_RELIABLE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-"""The same, reliable (``sensor_reliability:=reliable``): no sample lost to a busy reader, so a
-recorded run replays bit for bit; refuses best-effort publishers."""
+best effort, so reliable and best-effort drivers both match). With
+``sensor_reliability:=reliable`` they use :data:`STATE` instead: no sample lost to a busy
+reader, so a recorded run replays bit for bit; best-effort publishers are then refused."""
 
 VALVE = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
